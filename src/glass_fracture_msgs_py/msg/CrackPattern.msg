@@ -1,0 +1,7 @@
+# Crack polylines in the pane frame, packed.
+uint8 RADIAL=0
+uint8 BRANCH=1
+uint8 CONCENTRIC=2
+float32[] points_xy          # x0,y0,x1,y1,... for all polylines, pane frame (m)
+uint32[] polyline_offsets    # start index (in points) of each polyline; one per polyline
+uint8[] families             # RADIAL / BRANCH / CONCENTRIC, one per polyline

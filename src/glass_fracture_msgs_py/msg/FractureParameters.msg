@@ -1,0 +1,28 @@
+# Everything the pattern and fracture stages used, each value with its origin.
+# Physics (derived, informational; SI units)
+float64 plate_modulus        # Pa, E' = E / (1 - nu^2)
+float64 wave_speed           # m/s, c = sqrt(E' / rho)
+float64 impact_speed         # m/s, |v . n| normal component
+float64 speed_hat            # dimensionless V-hat (Vandenberghe et al. 2013)
+float64 kinetic_energy       # J, 1/2 m V^2
+float64 branch_radius        # m, mirror radius r_b = (A_b / sigma)^2
+# Radial cracks
+FractureValue radials            # count
+FractureValue radial_scale       # m, step length between successive crack points (thesis "scale mult")
+FractureValue radial_curviness   # rad, standard deviation of heading change per step
+FractureValue radial_jaggedness  # m, standard deviation of lateral jitter per point
+FractureValue branch_chance      # 0..1, chance per point of branching; squared each generation
+FractureValue branch_angle       # rad, angle between the two branches
+# Concentric cracks
+FractureValue concentrics            # count
+FractureValue concentric_scale       # m, step length along a concentric crack
+FractureValue concentric_curviness   # rad, heading change per step (rings mode)
+FractureValue concentric_jaggedness  # m, radial jitter per point
+FractureValue radius_initial         # m, radius of the smallest ring
+FractureValue radius_exp             # ratio, each ring radius = previous * radius_exp
+FractureValue concentric_mode        # 0 = chords between neighbouring radials, 1 = rings
+# Limits
+FractureValue terminating_distance   # m, cracks stop this far from the impact; 0 = no limit
+FractureValue force_falloff          # 1/m, momentum falloff for the simulation; 0 = only touched shards move
+FractureValue min_shard_area         # m^2, slivers below this merge into a neighbour
+FractureValue max_shards             # count, requests predicted above this are refused

@@ -1,0 +1,26 @@
+# The result of one fracture. Meshes are in the pane frame (m); pane_pose
+# places them in the world.
+uint8 SURFACE=0              # face on the pane's front or back surface
+uint8 CRACK=1                # fracture face (new surface along a crack)
+uint8 EDGE=2                 # face on the pane's original edge or a hole's edge
+std_msgs/Header header       # stamp = stamp of the contact
+uint64 contact_id
+string pane_id
+bool success
+string reason                # why success is false; empty on success
+FractureParameters parameters
+CrackPattern pattern
+geometry_msgs/Pose pane_pose
+float32[] vertices           # x,y,z triples of every shard, pane frame (m)
+uint32[] vertex_offsets      # start vertex of each shard (one per shard)
+uint32[] triangles           # vertex index triples, local to each shard, counter-clockwise seen from outside
+uint32[] triangle_offsets    # start triangle of each shard (one per shard)
+uint8[] face_kinds           # SURFACE / CRACK / EDGE, one per triangle
+float64[] area               # m^2, area of each shard's face in the pane plane
+float64[] volume             # m^3
+float64[] mass               # kg
+float64[] centroid           # x,y,z per shard, pane frame (m)
+float64[] inertia            # 3x3 row-major inertia tensor per shard about its centroid, pane axes (kg m^2)
+float64 derive_seconds       # s, wall time of each stage
+float64 pattern_seconds
+float64 fracture_seconds

@@ -1,0 +1,165 @@
+"""Physics -> fracture parameters, each tagged derived, default or override.
+
+Which values come from physics:
+  * ``radials``: n = 1.7 V-hat^(1/2) (Vandenberghe et al., PRL 110, 174302, 2013), rounded, at least 3.
+  * ``branch_chance``: from the branching length r_b = (A_b / sigma)^2 (Quinn, NIST SP 960-16): the
+    chance per step that gives the crack an even chance of branching within ``BRANCH_LENGTH_FACTOR`` r_b of
+    its start. Heuristic scaling on a physical length.
+Heuristics (no accepted law; tagged DEFAULT):
+  * ``branch_angle`` 30 deg: the angle between branches under uniaxial tension (Quinn, NIST SP 960-16),
+    which the hoop stress along a radial crack approximates.
+  * ``concentrics``: half the radial count in a framed pane, a quarter in a free one (concentric cracks form
+    from the frame's resistance, Monroe thesis II.2); at least 1 framed, 0 free when n < 4.
+  * ``radius_initial``: twice the impactor radius, at least 4 % of the reach (impact to farthest corner).
+  * ``radius_exp``: the growth that puts the last ring at 85 % of the reach.
+  * step lengths ("scale mult"): reach / 40 for radials, reach / 60 for concentrics.
+  * radial curviness: at most 0.015 rad per step, and small enough that a radial's heading wanders by
+    half the angle to its neighbour over its ~60 steps (real radials are nearly straight and rarely
+    cross); 0.05 rad for rings; jaggedness 10 % of the step.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Iterable, Mapping
+
+import numpy as np
+
+from . import physics
+from .errors import FractureError
+
+DERIVED, DEFAULT, OVERRIDE = 0, 1, 2
+ORIGIN_NAMES = {DERIVED: "derived", DEFAULT: "default", OVERRIDE: "override"}
+BRANCH_LENGTH_FACTOR = 40.0
+
+
+@dataclasses.dataclass(frozen=True)
+class Spec:
+    """One override: its unit, accepted closed range, whether it is an integer, and what it means."""
+
+    name: str
+    unit: str
+    low: float
+    high: float
+    integer: bool
+    description: str
+
+
+PARAMETERS: dict[str, Spec] = {s.name: s for s in [
+    Spec("radials", "count", 0, 2000, True, "number of radial cracks from the impact"),
+    Spec("radial_scale", "m", 1e-4, 10.0, False, "step length between successive radial crack points (thesis: scale mult)"),
+    Spec("radial_curviness", "rad", 0.0, 1.5, False, "std. dev. of the heading change per radial step"),
+    Spec("radial_jaggedness", "m", 0.0, 1.0, False, "std. dev. of the lateral jitter of each radial point"),
+    Spec("branch_chance", "1", 0.0, 1.0, False, "chance per point that a crack branches; squared each generation"),
+    Spec("branch_angle", "rad", 0.0, 3.0, False, "angle between the two branches of a split crack"),
+    Spec("concentrics", "count", 0, 1000, True, "number of concentric cracks"),
+    Spec("concentric_scale", "m", 1e-4, 10.0, False, "step length along a concentric crack"),
+    Spec("concentric_curviness", "rad", 0.0, 1.5, False, "heading change per step of a concentric ring (rings mode)"),
+    Spec("concentric_jaggedness", "m", 0.0, 1.0, False, "std. dev. of the radial jitter of concentric points"),
+    Spec("radius_initial", "m", 1e-4, 100.0, False, "radius of the smallest concentric crack"),
+    Spec("radius_exp", "ratio", 1.0, 10.0, False, "growth of each concentric radius over the previous one"),
+    Spec("concentric_mode", "enum", 0, 1, True, "0 = chords between neighbouring radials, 1 = jittered rings"),
+    Spec("terminating_distance", "m", 0.0, 1.0e3, False, "cracks stop this far from the impact; 0 = no limit"),
+    Spec("force_falloff", "1/m", 0.0, 1.0e3, False, "decay of the impulse with distance, for the simulation; 0 = only touched shards move"),
+    Spec("min_shard_area", "m^2", 0.0, 1.0, False, "shards smaller than this merge into a neighbour"),
+    Spec("max_shards", "count", 1, 10_000_000, True, "refuse fractures predicted to make more shards than this"),
+]}
+
+
+@dataclasses.dataclass
+class Parameters:
+    """Resolved parameters: ``values[name]`` and ``origins[name]``, plus the physics used."""
+
+    values: dict[str, float]
+    origins: dict[str, int]
+    plate_modulus: float          # Pa
+    wave_speed: float             # m/s
+    impact_speed: float           # m/s
+    speed_hat: float              # 1
+    kinetic_energy: float         # J
+    branch_radius: float          # m
+    reach: float                  # m, impact to the farthest outline vertex
+
+    def __getitem__(self, name: str) -> float:
+        return self.values[name]
+
+    def summary(self) -> str:
+        lines = [f"plate modulus E' = {self.plate_modulus:.4g} Pa", f"wave speed c = {self.wave_speed:.5g} m/s",
+                 f"impact speed V = {self.impact_speed:.4g} m/s", f"V-hat = {self.speed_hat:.4g}",
+                 f"kinetic energy = {self.kinetic_energy:.4g} J", f"branch radius r_b = {self.branch_radius:.4g} m"]
+        for name, spec in PARAMETERS.items():
+            value = self.values[name]
+            shown = f"{int(value)}" if spec.integer else f"{value:.5g}"
+            lines.append(f"{name} = {shown} {spec.unit} ({ORIGIN_NAMES[self.origins[name]]})")
+        return "\n".join(lines)
+
+
+def check_override(name: str, value: object) -> float:
+    """Validate one override; return it as float or raise :class:`FractureError` with the reason."""
+    spec = PARAMETERS.get(name)
+    if spec is None:
+        raise FractureError(f"unknown parameter '{name}' (accepted: {', '.join(PARAMETERS)})")
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise FractureError(f"parameter '{name}' = {value!r} is not a number (accepted: [{spec.low:g}, {spec.high:g}] {spec.unit}"
+                            f"{', an integer' if spec.integer else ''}, or 'derived')")
+    v = float(value)
+    if not math.isfinite(v) or not spec.low <= v <= spec.high:
+        raise FractureError(f"parameter '{name}' = {v!r} out of range (accepted: [{spec.low:g}, {spec.high:g}] {spec.unit})")
+    if spec.integer and v != round(v):
+        raise FractureError(f"parameter '{name}' = {v!r} must be an integer (accepted: [{spec.low:g}, {spec.high:g}])")
+    return v
+
+
+def derive(material, thickness: float, velocity: Iterable[float], impactor_mass: float, impactor_radius: float,
+           reach: float, framed: bool, overrides: Mapping[str, float] | None = None) -> Parameters:
+    """Resolve every parameter from the physics of the impact, heuristic defaults and ``overrides``.
+
+    ``velocity`` is the impactor velocity relative to the pane in the pane frame (m/s); its normal (z)
+    component is the impact speed V. ``reach`` is the distance from the impact to the farthest outline
+    vertex (m). Overrides win; NaN in ``overrides`` means "derived".
+    """
+    overrides = {k: check_override(k, v) for k, v in (overrides or {}).items() if not _is_nan(v)}
+    speed = abs(float(np.asarray(velocity, float)[2]))
+    e_plate = physics.plate_modulus(material.youngs_modulus, material.poisson_ratio)
+    c = physics.wave_speed(e_plate, material.density)
+    v_hat = physics.speed_hat(e_plate, thickness, material.fracture_energy, speed, c)
+    energy = physics.kinetic_energy(impactor_mass, float(np.linalg.norm(velocity)))
+    r_b = physics.branch_radius(material.strength)
+
+    values: dict[str, float] = {}
+    origins: dict[str, int] = {}
+
+    def put(name: str, value: float, origin: int) -> None:
+        if name in overrides:
+            values[name], origins[name] = overrides[name], OVERRIDE
+        else:
+            values[name], origins[name] = float(value), origin
+
+    put("radials", max(3, round(physics.radial_count(v_hat))), DERIVED)
+    n = values["radials"]
+    put("radial_scale", reach / 40.0, DEFAULT)
+    put("radial_curviness", min(0.015, 0.5 * (2 * math.pi / max(n, 1)) / math.sqrt(60.0)), DEFAULT)
+    put("radial_jaggedness", 0.1 * values["radial_scale"], DEFAULT)
+    # Even odds of branching within BRANCH_LENGTH_FACTOR * r_b: 1 - (1 - p)^k = 1/2, k = that length / step.
+    steps_to_branch = max(1.0, BRANCH_LENGTH_FACTOR * r_b / values["radial_scale"])
+    put("branch_chance", min(0.5, 1.0 - 0.5 ** (1.0 / steps_to_branch)), DERIVED)
+    put("branch_angle", math.radians(30.0), DEFAULT)
+    put("concentrics", (max(1, round(n / 2)) if framed else (round(n / 4) if n >= 4 else 0)), DEFAULT)
+    put("concentric_scale", reach / 60.0, DEFAULT)
+    put("concentric_curviness", 0.05, DEFAULT)
+    put("concentric_jaggedness", 0.1 * values["concentric_scale"], DEFAULT)
+    put("radius_initial", min(max(2.0 * impactor_radius, 0.04 * reach), 0.5 * reach), DEFAULT)
+    k = int(values["concentrics"])
+    ratio = 0.85 * reach / values["radius_initial"]
+    put("radius_exp", min(10.0, max(1.0, ratio ** (1.0 / (k - 1)))) if k > 1 else 1.0, DEFAULT)
+    put("concentric_mode", 0, DEFAULT)
+    put("terminating_distance", 0.0, DEFAULT)
+    put("force_falloff", 5.0, DEFAULT)
+    put("min_shard_area", 1.0e-6, DEFAULT)
+    put("max_shards", 50_000, DEFAULT)
+    return Parameters(values, origins, e_plate, c, speed, v_hat, energy, r_b, reach)
+
+
+def _is_nan(value: object) -> bool:
+    return isinstance(value, float) and math.isnan(value)

@@ -1,0 +1,340 @@
+"""Crack pattern: radial cracks that walk, branch and arrest; concentric cracks between them.
+
+Everything is in the pane frame (m). Randomness comes from one ``SeedSequence`` child stream per
+crack family (radial, branch, concentric), so changing a concentric control moves no radial vertex.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import shapely
+
+from .arrest import Network, first_hits
+from .errors import FractureError
+
+RADIAL, BRANCH, CONCENTRIC = 0, 1, 2
+FAMILY_NAMES = {RADIAL: "radial", BRANCH: "branch", CONCENTRIC: "concentric"}
+#: Walks are this many times longer than the straight distance to the farthest outline vertex.
+WALK_REACH_FACTOR = 1.5
+#: Cracks overshoot the crack they stop at by this fraction of a step, so that noding sees the T-junction.
+OVERSHOOT = 1e-6
+#: A chord between neighbouring radials spans at most this angle around the impact (rad).
+MAX_CHORD_ANGLE = math.radians(100.0)
+#: Refuse patterns with more points than this (memory guard).
+MAX_POINTS = 20_000_000
+MAX_GENERATIONS = 8
+
+
+@dataclasses.dataclass
+class CrackPattern:
+    """Polylines in the pane frame (m): ``polylines[i]`` is an (k, 2) array of family ``families[i]``."""
+
+    polylines: list[np.ndarray]
+    families: np.ndarray          # uint8, RADIAL / BRANCH / CONCENTRIC
+    impact: np.ndarray            # (2,) m
+
+    def count(self, family: int) -> int:
+        return int(np.count_nonzero(self.families == family))
+
+    def packed(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(points_xy float32 flat, polyline_offsets uint32 in points, families uint8)."""
+        if not self.polylines:
+            return np.zeros(0, np.float32), np.zeros(0, np.uint32), np.zeros(0, np.uint8)
+        lengths = np.array([len(p) for p in self.polylines])
+        offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.uint32)
+        points = np.concatenate(self.polylines).astype(np.float32).ravel()
+        return points, offsets, self.families.astype(np.uint8)
+
+
+def family_streams(seed: int) -> dict[int, np.random.Generator]:
+    """One independent generator per crack family, from one seed."""
+    children = np.random.SeedSequence(int(seed)).spawn(3)
+    return {family: np.random.default_rng(child) for family, child in zip((RADIAL, BRANCH, CONCENTRIC), children)}
+
+
+def walk(rng: np.random.Generator, starts: np.ndarray, headings: np.ndarray, n_steps: int, step: float,
+         curviness: float, jaggedness: float, spacing: float | None = None) -> np.ndarray:
+    """Tentative crack paths, (m, n_steps + 1, 2): a heading random walk of ``step`` m per point.
+
+    The heading changes by N(0, curviness) rad per step; each point (not the start) is displaced
+    sideways by N(0, jaggedness) m without accumulating. With ``spacing`` (rad, the angle between
+    neighbouring cracks from one point) the jitter near the start is capped at a fifth of the gap to
+    the neighbour, so a jagged star does not cross itself at its centre.
+    """
+    m = len(starts)
+    turns = rng.normal(0.0, curviness, (m, n_steps)) if curviness > 0 else np.zeros((m, n_steps))
+    turns[:, 0] = 0.0
+    theta = headings[:, None] + np.cumsum(turns, axis=1)
+    direction = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+    centre = starts[:, None, :] + np.cumsum(step * direction, axis=1)
+    if jaggedness > 0:
+        side = rng.normal(0.0, 1.0, (m, n_steps))
+        sigma = np.full(n_steps, jaggedness)
+        if spacing is not None:
+            sigma = np.minimum(sigma, 0.2 * spacing * step * np.arange(1, n_steps + 1))
+        side = side * sigma
+        centre = centre + side[..., None] * np.stack([-direction[..., 1], direction[..., 0]], axis=-1)
+    return np.concatenate([starts[:, None, :], centre], axis=1)
+
+
+def pattern(polygon: shapely.Polygon, impact: np.ndarray, params, seed: int) -> CrackPattern:
+    """Radial cracks with recursive branching, then concentric cracks, on ``polygon`` (pane frame, m).
+
+    ``params`` maps names of :data:`parameters.PARAMETERS` to values.
+    """
+    impact = np.asarray(impact, float)
+    streams = family_streams(seed)
+    network = Network(polygon)
+    reach = float(np.max(np.linalg.norm(shapely.get_coordinates(polygon.exterior) - impact, axis=1)))
+    terminate = float(params["terminating_distance"])
+    polylines: list[np.ndarray] = []
+    families: list[int] = []
+
+    n_radials = int(params["radials"])
+    step = float(params["radial_scale"])
+    n_steps = max(2, math.ceil(WALK_REACH_FACTOR * reach / step))
+    if terminate > 0:
+        n_steps = max(2, min(n_steps, math.ceil(WALK_REACH_FACTOR * terminate / step)))
+    if n_radials * (n_steps + 1) > MAX_POINTS:
+        raise FractureError(f"radial_scale = {step:g} m is too small for a {reach:.3g} m reach: "
+                            f"{n_radials * (n_steps + 1)} points (accepted: at most {MAX_POINTS})")
+
+    rng_r, rng_b = streams[RADIAL], streams[BRANCH]
+    headings = rng_r.uniform(0, 2 * np.pi) + 2 * np.pi * np.arange(n_radials) / max(n_radials, 1)
+    headings = headings + rng_r.normal(0.0, 0.25 * np.pi / max(n_radials, 1), n_radials)
+    starts = np.repeat(impact[None, :], n_radials, axis=0)
+    paths = walk(rng_r, starts, headings, n_steps, step, float(params["radial_curviness"]),
+                 float(params["radial_jaggedness"]), spacing=2 * np.pi / max(n_radials, 1))
+    chance = float(params["branch_chance"])
+    angle = float(params["branch_angle"])
+    family = RADIAL
+    for generation in range(MAX_GENERATIONS + 1):
+        if len(paths) == 0:
+            break
+        branch_at = _branch_points(rng_b, len(paths), n_steps, chance if generation < MAX_GENERATIONS else 0.0)
+        cut, children = _resolve(network, paths, branch_at, impact, terminate, step, angle)
+        for path in cut:
+            polylines.append(path)
+            families.append(family)
+        if not children:
+            break
+        child_starts = np.array([c[0] for c in children])
+        child_headings = np.array([c[1] for c in children])
+        paths = walk(rng_b, child_starts, child_headings, n_steps, step, float(params["radial_curviness"]),
+                     float(params["radial_jaggedness"]))
+        chance = chance * chance            # the thesis squares the branch chance each generation
+        family = BRANCH
+
+    spokes = list(polylines)
+    rng_c = streams[CONCENTRIC]
+    rings = _ring_radii(params, reach, terminate)
+    if len(rings):
+        if int(params["concentric_mode"]) == 0:
+            concentric = _chords(rng_c, spokes, impact, rings, params)
+        else:
+            concentric = _rings(rng_c, impact, rings, params)
+        polylines.extend(concentric)
+        families.extend([CONCENTRIC] * len(concentric))
+    return CrackPattern(polylines, np.array(families, np.uint8), impact)
+
+
+def _branch_points(rng: np.random.Generator, m: int, n_steps: int, chance: float) -> np.ndarray:
+    """Index of the first point (1..n_steps-1) where each crack branches, or n_steps + 1 for never."""
+    draws = rng.random((m, n_steps))
+    hits = draws[:, 1:] < chance
+    first = np.where(hits.any(axis=1), hits.argmax(axis=1) + 1, n_steps + 1)
+    return first
+
+
+def _resolve(network: Network, paths: np.ndarray, branch_at: np.ndarray, impact: np.ndarray,
+             terminate: float, step: float, branch_angle: float
+             ) -> tuple[list[np.ndarray], list[tuple[np.ndarray, float]]]:
+    """Cut one generation of tentative paths where each stops, in order; return cuts and branch seeds.
+
+    A crack stops at the first of: the pane's edge, an earlier crack (T-junction), the terminating
+    distance, or its branch point (where it splits into two children ``branch_angle`` rad apart).
+    """
+    static_pos, static_point = first_hits(network, paths)
+    cut_paths: list[np.ndarray] = []
+    children: list[tuple[np.ndarray, float]] = []
+    for i, path in enumerate(paths):
+        pos, point = network.first_hit_sequential(i, path, static_pos[i], static_point[i])
+        stopped_on_crack = math.isfinite(pos)
+        if terminate > 0:
+            dist = np.linalg.norm(path - impact, axis=1)
+            beyond = np.nonzero(dist > terminate)[0]
+            if len(beyond) and beyond[0] > 0:
+                j = int(beyond[0])
+                f = _circle_fraction(path, j, impact, terminate)
+                if j - 1 + f < pos:
+                    pos, point, stopped_on_crack = j - 1 + f, path[j - 1] + f * (path[j] - path[j - 1]), False
+        branching = branch_at[i] < pos
+        if branching:
+            cut = path[: int(branch_at[i]) + 1].copy()
+        elif math.isfinite(pos):
+            j = int(min(pos, len(path) - 2))
+            tail = point
+            seg = path[j + 1] - path[j]
+            norm = float(np.linalg.norm(seg))
+            if stopped_on_crack and norm > 0:   # overshoot so that noding sees the junction
+                tail = point + seg / norm * OVERSHOOT * step
+            cut = np.vstack([path[: j + 1], tail[None, :]])
+        else:
+            cut = path.copy()
+        cut = _drop_repeats(cut)
+        network.accept(i, cut)
+        if len(cut) < 2:
+            continue
+        cut_paths.append(cut)
+        if branching:
+            d = cut[-1] - cut[-2]
+            heading = math.atan2(d[1], d[0])
+            children.append((cut[-1].copy(), heading + 0.5 * branch_angle))
+            children.append((cut[-1].copy(), heading - 0.5 * branch_angle))
+    network.close_generation()
+    return cut_paths, children
+
+
+def _circle_fraction(path: np.ndarray, j: int, impact: np.ndarray, radius: float) -> float:
+    """Fraction along segment (j-1, j) where the path leaves the circle of ``radius`` around ``impact``."""
+    a, b = path[j - 1] - impact, path[j] - impact
+    d = b - a
+    qa, qb, qc = d @ d, 2 * a @ d, a @ a - radius**2
+    disc = max(qb * qb - 4 * qa * qc, 0.0)
+    if qa == 0:
+        return 0.0
+    return float(np.clip((-qb + math.sqrt(disc)) / (2 * qa), 0.0, 1.0))
+
+
+def _drop_repeats(points: np.ndarray) -> np.ndarray:
+    keep = np.ones(len(points), bool)
+    keep[1:] = np.any(np.diff(points, axis=0) != 0, axis=1)
+    return points[keep]
+
+
+def _ring_radii(params, reach: float, terminate: float) -> np.ndarray:
+    count = int(params["concentrics"])
+    radii = float(params["radius_initial"]) * float(params["radius_exp"]) ** np.arange(count)
+    limit = min(reach, terminate) if terminate > 0 else reach
+    return radii[radii < limit]
+
+
+def _chords(rng: np.random.Generator, spokes: list[np.ndarray], impact: np.ndarray, radii: np.ndarray,
+            params) -> list[np.ndarray]:
+    """Concentric cracks as chords between neighbouring spokes, offset where they meet each spoke."""
+    if not spokes:
+        return []
+    k_max = max(len(s) for s in spokes)
+    padded = np.full((len(spokes), k_max, 2), np.nan)
+    for i, s in enumerate(spokes):
+        padded[i, : len(s)] = s
+    dist = np.linalg.norm(padded - impact, axis=2)                  # (S, K), NaN past the end
+    jag = float(params["concentric_jaggedness"])
+    # Each (ring, spoke) crossing sits at its own radius: offset by the ring spacing, not a constant.
+    spacing = np.diff(np.concatenate([[0.0], radii]))
+    offsets = rng.normal(0.0, 0.12, (len(radii), len(spokes))) * spacing[:, None]
+    target = radii[:, None] + offsets                              # (C, S)
+    target = np.maximum(target, 0.25 * radii[:, None])
+    inside = dist[None, :, :] >= target[:, :, None]                # (C, S, K)
+    inside[:, :, 0] = False                                        # must cross outward from below
+    crosses = inside.any(axis=2) & (dist[None, :, 0] < target)
+    idx = inside.argmax(axis=2)
+    step = float(params["concentric_scale"])
+    starts, ends, run_of = [], [], []
+    runs = 0
+    closed: list[bool] = []
+    for c in range(len(radii)):
+        s_ok = np.nonzero(crosses[c])[0]
+        if len(s_ok) < 2:
+            continue
+        j = idx[c, s_ok]
+        a, b = padded[s_ok, j - 1], padded[s_ok, j]
+        da, db = dist[s_ok, j - 1], dist[s_ok, j]
+        f = np.clip((target[c, s_ok] - da) / np.where(db > da, db - da, 1.0), 0.0, 1.0)
+        points = a + f[:, None] * (b - a)
+        phi = np.arctan2(points[:, 1] - impact[1], points[:, 0] - impact[0])
+        order = np.argsort(phi)
+        points, phi = points[order], phi[order]
+        gap = np.diff(np.concatenate([phi, [phi[0] + 2 * np.pi]]))
+        good = (gap <= MAX_CHORD_ANGLE) & (gap > 0)
+        if len(points) == 2:
+            good[1] = good[1] and not good[0]                      # two spokes: one chord, not a double edge
+        if good.all():
+            sequence, is_closed = list(range(len(points))), True   # a closed ring of chords
+            runs_here = [sequence]
+        else:
+            # open runs of chords between the wide gaps, starting after a wide gap
+            first_bad = int(np.nonzero(~good)[0][0])
+            rotated = [(first_bad + 1 + q) % len(points) for q in range(len(points))]
+            runs_here, current = [], []
+            for q in rotated:
+                current.append(q)
+                if not good[q]:
+                    runs_here.append(current)
+                    current = []
+            if current:
+                runs_here.append(current)
+            is_closed = False
+        for run in runs_here:
+            chain = run + [run[0]] if is_closed else run
+            if len(chain) < 2:
+                continue
+            for q0, q1 in zip(chain[:-1], chain[1:]):
+                starts.append(points[q0])
+                ends.append(points[q1])
+                run_of.append(runs)
+            closed.append(is_closed)
+            runs += 1
+    if not starts:
+        return []
+    starts, ends, run_of = np.array(starts), np.array(ends), np.array(run_of)
+    span = ends - starts
+    length = np.linalg.norm(span, axis=1)
+    unit = span / np.where(length > 0, length, 1.0)[:, None]
+    pieces = np.maximum(1, np.ceil(length / step).astype(int))
+    total = int(pieces.sum() + len(pieces))
+    if total > MAX_POINTS:
+        raise FractureError(f"concentric_scale = {step:g} m makes {total} points (accepted: at most {MAX_POINTS})")
+    owner = np.repeat(np.arange(len(pieces)), pieces + 1)
+    first = np.concatenate([[0], np.cumsum(pieces + 1)[:-1]])
+    t = (np.arange(total) - first[owner]) / pieces[owner]
+    pts = starts[owner] + t[:, None] * span[owner]
+    normal = np.stack([-unit[:, 1], unit[:, 0]], axis=1)[owner]
+    interior = (t > 0) & (t < 1)
+    if jag > 0:
+        pts = pts + (rng.normal(0.0, jag, total) * interior)[:, None] * normal
+    # one polyline per run: consecutive chords share their spoke point, so only open ends overshoot
+    over = OVERSHOOT * step
+    run_first = np.r_[0, np.nonzero(np.diff(run_of))[0] + 1]
+    run_last = np.r_[run_first[1:] - 1, len(run_of) - 1]
+    chords: list[np.ndarray] = []
+    for r, (q0, q1) in enumerate(zip(run_first, run_last)):
+        pieces_pts = [pts[first[q]: first[q] + pieces[q] + (1 if q == q1 else 0)] for q in range(q0, q1 + 1)]
+        line = np.concatenate(pieces_pts).copy()
+        if not closed[r]:
+            line[0] -= unit[q0] * over
+            line[-1] += unit[q1] * over
+        chords.append(line)
+    return chords
+
+
+def _rings(rng: np.random.Generator, impact: np.ndarray, radii: np.ndarray, params) -> list[np.ndarray]:
+    """Concentric cracks as closed jittered rings; the radius wanders by the curviness and closes on itself."""
+    step = float(params["concentric_scale"])
+    jag = float(params["concentric_jaggedness"])
+    curv = float(params["concentric_curviness"])
+    out = []
+    for r in radii:
+        n = max(8, math.ceil(2 * np.pi * r / step))
+        if n > MAX_POINTS:
+            raise FractureError(f"concentric_scale = {step:g} m makes {n} points on one ring (accepted: at most {MAX_POINTS})")
+        phi = rng.uniform(0, 2 * np.pi) + 2 * np.pi * np.arange(n) / n
+        wander = np.cumsum(rng.normal(0.0, curv * step, n))
+        wander -= np.linspace(0.0, wander[-1], n)                  # close the loop
+        radius = np.maximum(r + wander + rng.normal(0.0, jag, n), 0.05 * r)
+        ring = impact + np.stack([radius * np.cos(phi), radius * np.sin(phi)], axis=1)
+        out.append(np.vstack([ring, ring[:1]]))
+    return out

@@ -1,0 +1,169 @@
+"""Shards: closed, consistently oriented prisms of the pane's thickness, with their mass properties.
+
+Mesh layout per shard: the 2-D ring vertices (exterior counter-clockwise, holes clockwise) at
+z = -h/2, then the same at z = +h/2. Triangles wind counter-clockwise seen from outside.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mapbox_earcut
+import numpy as np
+import shapely
+
+from .faces import merge_slivers, split
+from .pattern import CrackPattern
+
+SURFACE, CRACK, EDGE = 0, 1, 2
+
+
+@dataclasses.dataclass
+class Shards:
+    """Packed shard meshes (pane frame, m) and per-shard mass properties (SI)."""
+
+    vertices: np.ndarray          # (V, 3) float64
+    vertex_offsets: np.ndarray    # (n,) start vertex of each shard
+    triangles: np.ndarray         # (T, 3) local vertex indices
+    triangle_offsets: np.ndarray  # (n,) start triangle of each shard
+    face_kinds: np.ndarray        # (T,) uint8 SURFACE / CRACK / EDGE
+    area: np.ndarray              # (n,) m^2
+    volume: np.ndarray            # (n,) m^3
+    mass: np.ndarray              # (n,) kg
+    centroid: np.ndarray          # (n, 3) m
+    inertia: np.ndarray           # (n, 3, 3) kg m^2 about the centroid, pane axes
+    polygons: np.ndarray          # (n,) shapely Polygons
+
+    def __len__(self) -> int:
+        return len(self.area)
+
+    def mesh(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """(vertices, triangles) of shard ``i``."""
+        v_end = self.vertex_offsets[i + 1] if i + 1 < len(self) else len(self.vertices)
+        t_end = self.triangle_offsets[i + 1] if i + 1 < len(self) else len(self.triangles)
+        return self.vertices[self.vertex_offsets[i]: v_end], self.triangles[self.triangle_offsets[i]: t_end]
+
+    def kinds(self, i: int) -> np.ndarray:
+        t_end = self.triangle_offsets[i + 1] if i + 1 < len(self) else len(self.triangles)
+        return self.face_kinds[self.triangle_offsets[i]: t_end]
+
+
+def fracture(polygon: shapely.Polygon, cracks: CrackPattern, thickness: float, density: float,
+             min_area: float) -> Shards:
+    """Cut ``polygon`` (pane frame, m) along ``cracks`` and extrude each face to ``thickness`` (m).
+
+    ``density`` in kg/m^3; faces under ``min_area`` (m^2) merge into a neighbour first.
+    """
+    faces = merge_slivers(split(polygon, cracks), min_area)
+    faces = shapely.orient_polygons(shapely.normalize(faces), exterior_cw=False)
+    return extrude(faces, polygon, thickness, density)
+
+
+def _ring_table(faces: np.ndarray):
+    """Open ring coordinates of every face: (xy, shard of each vertex, ring of each vertex, ring shard)."""
+    rings, ring_shard = shapely.get_rings(faces, return_index=True)
+    xy, ring_of = shapely.get_coordinates(rings, return_index=True)
+    last = np.r_[ring_of[1:] != ring_of[:-1], True]            # closing duplicate of each ring
+    return xy[~last], ring_of[~last], ring_shard
+
+
+def extrude(faces: np.ndarray, pane: shapely.Polygon, thickness: float, density: float) -> Shards:
+    """Closed prisms of every face (oriented polygons) plus their analytic mass properties."""
+    n = len(faces)
+    h = float(thickness)
+    xy, ring_of, ring_shard = _ring_table(faces)
+    shard_of = ring_shard[ring_of]
+    counts = np.bincount(shard_of, minlength=n)                 # 2-D vertices per shard
+    v2_start = np.r_[0, np.cumsum(counts)[:-1]]
+    local = np.arange(len(xy)) - v2_start[shard_of]
+    ring_counts = np.bincount(ring_of, minlength=len(ring_shard))
+    ring_start = np.r_[0, np.cumsum(ring_counts)[:-1]]
+    nxt = np.arange(len(xy)) + 1
+    ring_end = ring_start + ring_counts
+    nxt[ring_end - 1] = ring_start                              # wrap each ring
+    # -- vertices: bottom then top, per shard
+    v_start = 2 * v2_start
+    vertices = np.empty((2 * len(xy), 3))
+    bottom = v_start[shard_of] + local
+    top = bottom + counts[shard_of]
+    vertices[bottom, :2] = xy
+    vertices[bottom, 2] = -0.5 * h
+    vertices[top, :2] = xy
+    vertices[top, 2] = 0.5 * h
+    # -- caps: earcut per shard (sequential by nature: one polygon at a time)
+    cap_tris = []
+    cap_shard = []
+    ring_bounds = np.searchsorted(ring_shard, np.arange(n + 1))
+    for s in range(n):
+        r0, r1 = ring_bounds[s], ring_bounds[s + 1]
+        ends = (ring_end[r0:r1] - v2_start[s]).astype(np.uint32)
+        pts = xy[v2_start[s]: v2_start[s] + counts[s]]
+        tri = mapbox_earcut.triangulate_float64(pts, ends).reshape(-1, 3)
+        cap_tris.append(tri)
+        cap_shard.append(np.full(len(tri), s))
+    cap = np.concatenate(cap_tris).astype(np.int64) if cap_tris else np.zeros((0, 3), np.int64)
+    cap_owner = np.concatenate(cap_shard) if cap_shard else np.zeros(0, np.int64)
+    # orient cap triangles counter-clockwise in XY (normal +z) with vectorised signed areas
+    g = cap + v2_start[cap_owner][:, None]
+    a, b, c = xy[g[:, 0]], xy[g[:, 1]], xy[g[:, 2]]
+    signed = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    cap[signed < 0] = cap[signed < 0][:, ::-1]
+    top_tris = cap + counts[cap_owner][:, None]                 # local indices, +z
+    bottom_tris = cap[:, ::-1]                                  # local indices, -z
+    # -- sides: one quad (two triangles) per ring edge, outward normal (edge direction x up)
+    i0 = local
+    i1 = local[nxt] if len(xy) else local
+    cnt = counts[shard_of]
+    side1 = np.stack([i0, i1, i1 + cnt], axis=1)
+    side2 = np.stack([i0, i1 + cnt, i0 + cnt], axis=1)
+    mid = 0.5 * (xy + xy[nxt])
+    tol = 1e-9 * max(1.0, float(np.max(np.abs(pane.bounds))))
+    on_edge = shapely.dwithin(pane.boundary, shapely.points(mid), tol)
+    edge_kind = np.where(on_edge, EDGE, CRACK).astype(np.uint8)
+    # -- gather per shard: bottom caps, top caps, sides
+    tri_parts = np.concatenate([bottom_tris, top_tris, side1, side2])
+    owner_parts = np.concatenate([cap_owner, cap_owner, shard_of, shard_of])
+    kind_parts = np.concatenate([np.zeros(2 * len(cap), np.uint8), edge_kind, edge_kind])
+    order = np.argsort(owner_parts, kind="stable")
+    triangles = tri_parts[order].astype(np.uint32)
+    face_kinds = kind_parts[order]
+    tri_counts = np.bincount(owner_parts, minlength=n)
+    triangle_offsets = np.r_[0, np.cumsum(tri_counts)[:-1]].astype(np.uint32)
+    area, centroid, inertia = mass_properties(xy, nxt, shard_of, n, h, density)
+    return Shards(vertices=vertices, vertex_offsets=v_start.astype(np.uint32), triangles=triangles,
+                  triangle_offsets=triangle_offsets, face_kinds=face_kinds, area=area, volume=area * h,
+                  mass=area * h * density, centroid=centroid, inertia=inertia, polygons=faces)
+
+
+def mass_properties(xy: np.ndarray, nxt: np.ndarray, shard_of: np.ndarray, n: int, h: float, density: float):
+    """Area (m^2), centroid (m) and inertia about the centroid (kg m^2) of uniform prisms, exactly.
+
+    Green's theorem over each polygon's ring edges gives the area moments
+    (Steger, "On the calculation of arbitrary moments of polygons", 1996); the prism of thickness h adds
+    A h^3 / 12 to the in-plane axes.
+    """
+    x0, y0 = xy[:, 0], xy[:, 1]
+    x1, y1 = xy[nxt, 0], xy[nxt, 1]
+    cross = x0 * y1 - x1 * y0
+
+    def total(values: np.ndarray) -> np.ndarray:
+        return np.bincount(shard_of, weights=values, minlength=n)
+
+    area = total(cross) / 2.0
+    sx = total((x0 + x1) * cross) / 6.0                          # integral of x dA
+    sy = total((y0 + y1) * cross) / 6.0
+    sxx = total((x0 * x0 + x0 * x1 + x1 * x1) * cross) / 12.0    # integral of x^2 dA
+    syy = total((y0 * y0 + y0 * y1 + y1 * y1) * cross) / 12.0
+    sxy = total((x0 * y1 + 2 * x0 * y0 + 2 * x1 * y1 + x1 * y0) * cross) / 24.0
+    cx, cy = sx / area, sy / area
+    ixx_a = syy - area * cy * cy                                 # about the centroid
+    iyy_a = sxx - area * cx * cx
+    ixy_a = sxy - area * cx * cy
+    rho_h = density * h
+    inertia = np.zeros((n, 3, 3))
+    inertia[:, 0, 0] = rho_h * ixx_a + density * area * h**3 / 12.0
+    inertia[:, 1, 1] = rho_h * iyy_a + density * area * h**3 / 12.0
+    inertia[:, 2, 2] = rho_h * (ixx_a + iyy_a)
+    inertia[:, 0, 1] = inertia[:, 1, 0] = -rho_h * ixy_a
+    centroid = np.stack([cx, cy, np.zeros(n)], axis=1)
+    return area, centroid, inertia

@@ -1,0 +1,149 @@
+"""``glass_fracture_node``: contacts in, shards out; overrides as ROS parameters.
+
+Topics: subscribes ``contacts`` (ContactEvent), publishes ``shards`` (ShardArray, reliable,
+transient local). Service: ``fracture`` (Fracture). Every fracture parameter is a ROS parameter
+that takes a number in its range or the string ``derived`` (use physics / the documented default).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import traceback
+
+import rclpy
+from glass_fracture_msgs_py.msg import ContactEvent, ShardArray
+from glass_fracture_msgs_py.srv import Fracture
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType,
+                                SetParametersResult)
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from .convert import contact_from_msg, failure_msg, result_to_msg
+from .core import FractureError, load_materials, run
+from .core.parameters import PARAMETERS, check_override
+
+DERIVED_WORDS = ("derived", "default", "")
+SHARDS_QOS = QoSProfile(depth=4, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+CONTACTS_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def descriptor(name: str) -> ParameterDescriptor:
+    spec = PARAMETERS[name]
+    d = ParameterDescriptor(
+        name=name, dynamic_typing=True,
+        description=f"{spec.description} [{spec.unit}]; 'derived' = from physics or the documented default",
+        additional_constraints=f"a number in [{spec.low:g}, {spec.high:g}]{' (integer)' if spec.integer else ''}, or 'derived'")
+    if spec.integer:
+        d.integer_range = [IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=1)]
+    else:
+        d.floating_point_range = [FloatingPointRange(from_value=float(spec.low), to_value=float(spec.high), step=0.0)]
+    return d
+
+
+def parameter_override(name: str, value) -> float | None:
+    """The override a ROS parameter value stands for (None = derived); raises FractureError with a reason."""
+    if value is None or (isinstance(value, str) and value.strip().lower() in DERIVED_WORDS):
+        return None
+    if isinstance(value, str):
+        raise FractureError(f"parameter '{name}' = '{value}' is not a number or 'derived'")
+    return check_override(name, value)
+
+
+class FractureNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("fracture_node", **kwargs)
+        self.declare_parameter("materials_file", "", ParameterDescriptor(
+            description="materials YAML; empty = the installed config/materials.yaml", read_only=True))
+        for name in PARAMETERS:
+            self.declare_parameter(name, "derived", descriptor(name))
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        path = self.get_parameter("materials_file").value or None
+        self.materials = load_materials(path)
+        self.shards_pub = self.create_publisher(ShardArray, "shards", SHARDS_QOS)
+        self.create_subscription(ContactEvent, "contacts", self._on_contact, CONTACTS_QOS)
+        self.create_service(Fracture, "fracture", self._on_fracture)
+        # Values loaded from a --params-file are checked too: a bad file fails loudly at start.
+        for name in PARAMETERS:
+            parameter_override(name, self.get_parameter(name).value)
+        self.get_logger().info(f"ready: {len(self.materials)} materials, {len(PARAMETERS)} overridable parameters")
+
+    # -- parameters -------------------------------------------------------------------
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        for p in params:
+            if p.name not in PARAMETERS:
+                continue
+            try:
+                parameter_override(p.name, p.value)
+            except FractureError as exc:
+                self.get_logger().warning(f"rejected: {exc}")
+                return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def node_overrides(self) -> dict[str, float]:
+        out = {}
+        for name in PARAMETERS:
+            value = parameter_override(name, self.get_parameter(name).value)
+            if value is not None:
+                out[name] = value
+        return out
+
+    # -- fracture ---------------------------------------------------------------------
+    def fracture(self, contact: ContactEvent, names=(), values=()) -> ShardArray:
+        """Fracture one contact; never raises: failures come back as success = false with the reason."""
+        start = time.perf_counter()
+        try:
+            if len(names) != len(values):
+                raise FractureError(f"override_names has {len(names)} entries but override_values has {len(values)}")
+            overrides = self.node_overrides()
+            for name, value in zip(names, values):
+                if math.isnan(value):
+                    overrides[name] = float("nan")
+                    if name not in PARAMETERS:
+                        raise FractureError(f"unknown parameter '{name}' (accepted: {', '.join(PARAMETERS)})")
+                else:
+                    overrides[name] = check_override(name, value)
+            core_contact = contact_from_msg(contact, self.materials)
+            log = self.get_logger()
+            result = run(core_contact, overrides, progress=lambda m: log.debug(f"contact {contact.contact_id}: {m}"))
+            msg = result_to_msg(contact, result)
+            log.info(f"contact {contact.contact_id} on pane '{contact.pane.id}': {len(result.shards)} shards, "
+                     f"{result.pattern.count(0)} radials, {result.pattern.count(1)} branches, "
+                     f"{result.pattern.count(2)} concentric cracks in {1000 * (time.perf_counter() - start):.0f} ms")
+            return msg
+        except FractureError as exc:
+            self.get_logger().warning(f"contact {contact.contact_id} not fractured: {exc}")
+            return failure_msg(contact, str(exc))
+        except Exception as exc:  # a bug must not take the node down; it is reported on the wire
+            self.get_logger().error(f"contact {contact.contact_id}: internal error\n{traceback.format_exc()}")
+            return failure_msg(contact, f"internal error: {type(exc).__name__}: {exc}")
+
+    def _on_contact(self, contact: ContactEvent) -> None:
+        self.shards_pub.publish(self.fracture(contact))
+
+    def _on_fracture(self, request: Fracture.Request, response: Fracture.Response) -> Fracture.Response:
+        response.result = self.fracture(request.contact, list(request.override_names), list(request.override_values))
+        self.shards_pub.publish(response.result)
+        return response
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    try:
+        node = FractureNode()
+    except FractureError as exc:
+        print(f"fracture_node: {exc}", flush=True)
+        rclpy.try_shutdown()
+        raise SystemExit(2)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,13 @@
+<?xml version="1.0"?>
+<package format="3">
+  <name>glass_fracture_node</name>
+  <version>0.1.0</version>
+  <description>Fracture as a service: derives glass crack patterns from fracture mechanics and cuts panes into shards.</description>
+  <maintainer email="dev@glass-fracture.invalid">glass_fracture developers</maintainer>
+  <license>Apache-2.0</license>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>glass_fracture_msgs_py</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <export><build_type>ament_python</build_type></export>
+</package>
