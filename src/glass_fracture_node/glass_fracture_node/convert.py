@@ -122,3 +122,25 @@ def result_to_msg(contact: ContactEvent, result: FractureResult) -> ShardArray:
     msg.fracture_seconds = result.seconds["fracture"]
     return msg
 
+
+def shards_from_msg(msg: ShardArray) -> dict[str, object]:
+    """A ShardArray as numpy arrays: meshes per shard plus the per-shard properties."""
+    vertices = unpacked(msg.vertices, np.float32).reshape(-1, 3)
+    triangles = unpacked(msg.triangles, np.uint32).reshape(-1, 3)
+    v_off = np.r_[unpacked(msg.vertex_offsets, np.uint32), len(vertices)].astype(int)
+    t_off = np.r_[unpacked(msg.triangle_offsets, np.uint32), len(triangles)].astype(int)
+    kinds = unpacked(msg.face_kinds, np.uint8)
+    meshes = [(vertices[v_off[i]: v_off[i + 1]], triangles[t_off[i]: t_off[i + 1]], kinds[t_off[i]: t_off[i + 1]])
+              for i in range(len(v_off) - 1)]
+    n = len(meshes)
+    return {"meshes": meshes, "area": unpacked(msg.area, np.float64), "volume": unpacked(msg.volume, np.float64),
+            "mass": unpacked(msg.mass, np.float64), "centroid": unpacked(msg.centroid, np.float64).reshape(n, 3),
+            "inertia": unpacked(msg.inertia, np.float64).reshape(n, 3, 3)}
+
+
+def pattern_from_msg(msg: CrackPattern) -> list[tuple[int, np.ndarray]]:
+    """(family, polyline (k, 2)) for every crack of a CrackPattern."""
+    points = unpacked(msg.points_xy, np.float32).reshape(-1, 2)
+    offsets = np.r_[unpacked(msg.polyline_offsets, np.uint32), len(points)].astype(int)
+    families = unpacked(msg.families, np.uint8)
+    return [(int(families[i]), points[offsets[i]: offsets[i + 1]]) for i in range(len(families))]

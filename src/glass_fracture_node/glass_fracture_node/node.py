@@ -16,6 +16,7 @@ from glass_fracture_msgs_py.msg import ContactEvent, ShardArray
 from glass_fracture_msgs_py.srv import Fracture
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType,
                                 SetParametersResult)
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -132,8 +133,8 @@ def main(args=None) -> None:
     rclpy.init(args=args)
     try:
         node = FractureNode()
-    except FractureError as exc:
-        print(f"fracture_node: {exc}", flush=True)
+    except (FractureError, InvalidParameterValueException, InvalidParameterTypeException) as exc:
+        print(f"fracture_node: bad parameters or materials file: {exc}", flush=True)
         rclpy.try_shutdown()
         raise SystemExit(2)
     try:

@@ -8,8 +8,8 @@ Which values come from physics:
 Heuristics (no accepted law; tagged DEFAULT):
   * ``branch_angle`` 30 deg: the angle between branches under uniaxial tension (Quinn, NIST SP 960-16),
     which the hoop stress along a radial crack approximates.
-  * ``concentrics``: half the radial count in a framed pane, a quarter in a free one (concentric cracks form
-    from the frame's resistance, Monroe thesis II.2); at least 1 framed, 0 free when n < 4.
+  * ``concentrics``: a quarter of the radial count in a framed pane, an eighth in a free one (concentric
+    cracks form from the frame's resistance, Monroe thesis II.2); at least 1 framed, 0 free when n < 8.
   * ``radius_initial``: twice the impactor radius, at least 4 % of the reach (impact to farthest corner).
   * ``radius_exp``: the growth that puts the last ring at 85 % of the reach.
   * step lengths ("scale mult"): reach / 40 for radials, reach / 60 for concentrics.
@@ -145,7 +145,7 @@ def derive(material, thickness: float, velocity: Iterable[float], impactor_mass:
     steps_to_branch = max(1.0, BRANCH_LENGTH_FACTOR * r_b / values["radial_scale"])
     put("branch_chance", min(0.5, 1.0 - 0.5 ** (1.0 / steps_to_branch)), DERIVED)
     put("branch_angle", math.radians(30.0), DEFAULT)
-    put("concentrics", (max(1, round(n / 2)) if framed else (round(n / 4) if n >= 4 else 0)), DEFAULT)
+    put("concentrics", (max(1, round(n / 4)) if framed else (round(n / 8) if n >= 8 else 0)), DEFAULT)
     put("concentric_scale", reach / 60.0, DEFAULT)
     put("concentric_curviness", 0.05, DEFAULT)
     put("concentric_jaggedness", 0.1 * values["concentric_scale"], DEFAULT)

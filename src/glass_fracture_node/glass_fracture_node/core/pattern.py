@@ -24,7 +24,7 @@ OVERSHOOT = 1e-6
 #: A chord between neighbouring radials spans at most this angle around the impact (rad).
 MAX_CHORD_ANGLE = math.radians(100.0)
 #: Refuse patterns with more points than this (memory guard).
-MAX_POINTS = 20_000_000
+MAX_POINTS = 2_000_000
 MAX_GENERATIONS = 8
 
 

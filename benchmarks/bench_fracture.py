@@ -1,0 +1,145 @@
+"""Fracture benchmark: core time per stage, and end-to-end latency from a published contact to a
+received ShardArray in another process over DDS, for the thesis's reference patterns on a
+1 m x 1 m x 6 mm annealed pane (20 x 10, 50 x 25, 100 x 50 radials x concentrics). Medians.
+
+    make benchmark            (or: python benchmarks/bench_fracture.py --repeats 9)
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import pathlib
+import platform
+import statistics
+import sys
+import time
+
+import numpy as np
+import rclpy
+from glass_fracture_msgs_py.msg import ContactEvent, ShardArray
+from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+
+from glass_fracture_node.contacts import contact_msg
+from glass_fracture_node.convert import contact_from_msg, result_to_msg
+from glass_fracture_node.core import load_materials, run
+from glass_fracture_node.launching import ros2_run, stop
+from glass_fracture_node.node import SHARDS_QOS
+
+PATTERNS = [(20, 10), (50, 25), (100, 50)]
+TARGET_MS = {(20, 10): 50, (50, 25): 200, (100, 50): 800}
+THESIS = {(20, 10): "< 5 s", (50, 25): "up to 60 s", (100, 50): "up to 20 min"}
+
+
+def machine() -> str:
+    model = "unknown CPU"
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{model}, {os.cpu_count()} cores, Python {platform.python_version()}, {platform.system()}"
+
+
+def core_stages(repeats: int):
+    materials = load_materials()
+    rows = {}
+    for radials, concentrics in PATTERNS:
+        overrides = {"radials": radials, "concentrics": concentrics}
+        contact = contact_from_msg(contact_msg(), materials)
+        run(contact, overrides)                                  # warm-up
+        times = {"derive": [], "pattern": [], "fracture": [], "to_msg": []}
+        for _ in range(repeats):
+            result = run(contact, overrides)
+            for k in ("derive", "pattern", "fracture"):
+                times[k].append(result.seconds[k])
+            t = time.perf_counter()
+            result_to_msg(contact_msg(), result)
+            times["to_msg"].append(time.perf_counter() - t)
+        rows[(radials, concentrics)] = ({k: 1000 * statistics.median(v) for k, v in times.items()}, len(result.shards))
+        print(f"[bench] core {radials} x {concentrics}: {len(result.shards)} shards, "
+              + ", ".join(f"{k} {1000 * statistics.median(v):.1f} ms" for k, v in times.items()), flush=True)
+    return rows
+
+
+def end_to_end(repeats: int, domain: int, log: pathlib.Path):
+    process = ros2_run("glass_fracture_node", "fracture_node", domain_id=domain, log_path=log)
+    rows = {}
+    try:
+        rclpy.init(domain_id=domain)
+        node = rclpy.create_node("bench")
+        got: dict[int, float] = {}
+        sizes: dict[int, int] = {}
+
+        def on_shards(msg: ShardArray) -> None:
+            got[msg.contact_id] = time.perf_counter()
+            sizes[msg.contact_id] = len(msg.vertices) * 4 + len(msg.triangles) * 4
+
+        node.create_subscription(ShardArray, "shards", on_shards, SHARDS_QOS)
+        pub = node.create_publisher(ContactEvent, "contacts", 10)
+        setter = node.create_client(SetParameters, "/fracture_node/set_parameters")
+        deadline = time.monotonic() + 60
+        while (pub.get_subscription_count() == 0 or not setter.service_is_ready()) and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.1)
+        contact_id = 1000
+        for radials, concentrics in PATTERNS:
+            req = SetParameters.Request(parameters=[
+                ParameterMsg(name="radials", value=ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=radials)),
+                ParameterMsg(name="concentrics", value=ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=concentrics))])
+            future = setter.call_async(req)
+            rclpy.spin_until_future_complete(node, future, timeout_sec=30)
+            latencies = []
+            for i in range(repeats + 1):
+                contact_id += 1
+                msg = contact_msg(contact_id=contact_id, seed=1)
+                sent = time.perf_counter()
+                pub.publish(msg)
+                end = time.monotonic() + 60
+                while contact_id not in got and time.monotonic() < end:
+                    rclpy.spin_once(node, timeout_sec=0.01)
+                if contact_id not in got:
+                    raise RuntimeError(f"no ShardArray for contact {contact_id}")
+                if i:                                            # first one is a warm-up
+                    latencies.append(1000 * (got[contact_id] - sent))
+            rows[(radials, concentrics)] = (statistics.median(latencies), max(latencies), sizes[contact_id])
+            print(f"[bench] end-to-end {radials} x {concentrics}: median {statistics.median(latencies):.1f} ms, "
+                  f"max {max(latencies):.1f} ms, {sizes[contact_id] / 1e6:.2f} MB of mesh", flush=True)
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+        stop(process)
+    return rows
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--repeats", type=int, default=9)
+    parser.add_argument("--out", default="out/benchmark_fracture.md")
+    args = parser.parse_args()
+    domain = int(os.environ.get("ROS_DOMAIN_ID", "57"))
+    out = pathlib.Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    print(f"[bench] machine: {machine()}")
+    core = core_stages(args.repeats)
+    e2e = end_to_end(args.repeats, domain, out.with_suffix(".node.log"))
+    lines = [f"Machine: {machine()}; median of {args.repeats} runs after one warm-up.", "",
+             "| pattern (radials x concentrics) | shards | derive ms | pattern ms | fracture ms | to message ms "
+             "| end-to-end ms (median / max) | target ms | thesis (3ds Max, i7-860) |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for key in PATTERNS:
+        stages, shards = core[key]
+        median, worst, _ = e2e[key]
+        lines.append(f"| {key[0]} x {key[1]} | {shards} | {stages['derive']:.1f} | {stages['pattern']:.1f} | "
+                     f"{stages['fracture']:.1f} | {stages['to_msg']:.1f} | {median:.0f} / {worst:.0f} | "
+                     f"<= {TARGET_MS[key]} | {THESIS[key]} |")
+    table = "\n".join(lines)
+    out.write_text(table + "\n")
+    print(table)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

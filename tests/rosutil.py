@@ -1,0 +1,41 @@
+"""rclpy helpers for tests: a private context per test, spinning until a condition holds."""
+
+from __future__ import annotations
+
+import contextlib
+import time
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+
+
+@contextlib.contextmanager
+def ros_context(domain_id: int):
+    """An initialised rclpy context on ``domain_id`` with an executor, shut down afterwards."""
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    executor = SingleThreadedExecutor(context=context)
+    try:
+        yield context, executor
+    finally:
+        executor.shutdown()
+        context.try_shutdown()
+
+
+def spin_until(executor, condition, timeout: float) -> bool:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.05)
+        if condition():
+            return True
+    return bool(condition())
+
+
+def call(executor, client, request, timeout: float = 30.0):
+    """Call a service and spin until the answer arrives; fail loudly on timeout."""
+    if not spin_until(executor, client.service_is_ready, timeout):
+        raise TimeoutError(f"service {client.srv_name} not available after {timeout} s")
+    future = client.call_async(request)
+    if not spin_until(executor, future.done, timeout):
+        raise TimeoutError(f"service {client.srv_name} did not answer in {timeout} s")
+    return future.result()

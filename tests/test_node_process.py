@@ -1,0 +1,183 @@
+"""The fracture node as its own process, found the way `ros2 run` finds it, over real DDS."""
+
+import math
+import subprocess
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from glass_fracture_msgs_py.msg import ContactEvent, ShardArray
+from glass_fracture_msgs_py.srv import Fracture
+from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, ParameterValue
+from rcl_interfaces.srv import GetParameters, SetParameters
+
+from glass_fracture_node.contacts import contact_msg, pane_msg, rectangle
+from glass_fracture_node.convert import packed, pattern_from_msg, shards_from_msg
+from glass_fracture_node.launching import find_executable, ros2_run, stop
+from glass_fracture_node.node import SHARDS_QOS
+
+from conftest import ROOT, fresh_domain
+from rosutil import call, ros_context, spin_until
+
+
+@pytest.fixture(scope="module")
+def remote(tmp_path_factory):
+    """The node process plus a client context on its domain."""
+    domain = fresh_domain()
+    log = tmp_path_factory.mktemp("node") / "fracture_node.log"
+    process = ros2_run("glass_fracture_node", "fracture_node", domain_id=domain, log_path=log)
+    try:
+        with ros_context(domain) as (context, executor):
+            node = rclpy.create_node("remote_tester", context=context)
+            executor.add_node(node)
+            yield {"process": process, "node": node, "executor": executor, "log": log,
+                   "fracture": node.create_client(Fracture, "/fracture"),
+                   "set": node.create_client(SetParameters, "/fracture_node/set_parameters"),
+                   "get": node.create_client(GetParameters, "/fracture_node/get_parameters")}
+            node.destroy_node()
+    finally:
+        stop(process)
+
+
+def fracture(remote, contact=None, names=(), values=()):
+    req = Fracture.Request(contact=contact or contact_msg())
+    req.override_names, req.override_values = list(names), [float(v) for v in values]
+    return call(remote["executor"], remote["fracture"], req, timeout=60).result
+
+
+def param_set(remote, name, value):
+    """What `ros2 param set /fracture_node name value` sends."""
+    if isinstance(value, bool):
+        pv = ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=value)
+    elif isinstance(value, int):
+        pv = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value)
+    elif isinstance(value, float):
+        pv = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
+    else:
+        pv = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
+    req = SetParameters.Request(parameters=[ParameterMsg(name=name, value=pv)])
+    return call(remote["executor"], remote["set"], req).results[0]
+
+
+def radial_count(result):
+    return sum(f == 0 for f, _ in pattern_from_msg(result.pattern))
+
+
+def test_executable_is_where_ros2_run_looks():
+    path = find_executable("glass_fracture_node", "fracture_node")
+    assert path.parent.name == "glass_fracture_node" and path.parent.parent.name == "lib"
+
+
+def test_contact_topic_in_shards_topic_out(remote):
+    node, executor = remote["node"], remote["executor"]
+    got = []
+    node.create_subscription(ShardArray, "/shards", lambda m: got.append(m) if m.contact_id == 4242 else None, SHARDS_QOS)
+    pub = node.create_publisher(ContactEvent, "/contacts", 10)
+    assert spin_until(executor, lambda: pub.get_subscription_count() > 0, 30)
+    pub.publish(contact_msg(contact_id=4242))
+    assert spin_until(executor, lambda: got, 60), "no ShardArray came back over DDS"
+    msg = got[0]
+    assert msg.success and msg.pane_id == "pane"
+    data = shards_from_msg(msg)
+    assert data["area"].sum() == pytest.approx(1.0, rel=1e-9)
+
+
+def test_service_over_dds(remote):
+    result = fracture(remote)
+    assert result.success, result.reason
+    assert len(shards_from_msg(result)["meshes"]) > 20
+
+
+def test_param_set_from_another_process_changes_next_result(remote):
+    outcome = param_set(remote, "radials", 7)
+    assert outcome.successful, outcome.reason
+    try:
+        assert radial_count(fracture(remote)) == 7
+    finally:
+        assert param_set(remote, "radials", "derived").successful
+    result = fracture(remote)
+    assert result.parameters.radials.origin == 0 and radial_count(result) == int(result.parameters.radials.value)
+
+
+@pytest.mark.parametrize("name,value,fragment", [
+    ("radials", 5000, "out of range"), ("radials", -1, "out of range"), ("branch_chance", 2.0, "out of range"),
+    ("radial_scale", "wide", "not a number"), ("radials", 3.5, "integer"), ("concentrics", True, "not a number"),
+])
+def test_param_set_rejects_with_reason(remote, name, value, fragment):
+    before = call(remote["executor"], remote["get"], GetParameters.Request(names=[name])).values[0]
+    outcome = param_set(remote, name, value)
+    assert not outcome.successful and fragment in outcome.reason
+    after = call(remote["executor"], remote["get"], GetParameters.Request(names=[name])).values[0]
+    assert after == before
+
+
+def holed_pane_with_crossing():
+    msg = pane_msg(np.array([[0, 0], [1, 1], [1, 0], [0, 1]], float))
+    return msg
+
+
+@pytest.mark.parametrize("case,fragment", [
+    ("nan_point", "point"), ("off_pane", "off the pane"), ("zero_thickness", "thickness"),
+    ("unknown_material", "not a preset"), ("self_crossing", "simple polygon"), ("over_limit", "max_shards"),
+    ("odd_outline", "pairs"), ("bad_custom_material", "youngs_modulus"),
+])
+def test_bad_contact_answered_and_node_stays_up(remote, case, fragment):
+    contact = contact_msg()
+    names, values = (), ()
+    if case == "nan_point":
+        contact.point_pane.x = math.nan
+    elif case == "off_pane":
+        contact.point_pane.x = 3.0
+    elif case == "zero_thickness":
+        contact.pane.thickness = 0.0
+    elif case == "unknown_material":
+        contact.pane.material.name = "kryptonite"
+    elif case == "self_crossing":
+        contact.pane = holed_pane_with_crossing()
+        contact.point_pane.x, contact.point_pane.y = 0.5, 0.2
+    elif case == "over_limit":
+        names, values = ("radials", "concentrics"), (2000, 1000)
+    elif case == "odd_outline":
+        contact.pane.outline_xy = packed(np.array([0.0, 0.0, 1.0]), "d")
+    elif case == "bad_custom_material":
+        contact.pane.material.custom = True
+        contact.pane.material.density = 2500.0
+    result = fracture(remote, contact, names, values)
+    assert not result.success
+    assert fragment in result.reason
+    assert remote["process"].poll() is None
+    assert fracture(remote).success
+
+
+def test_params_file_loads(tmp_path):
+    domain = fresh_domain()
+    extra = tmp_path / "p.yaml"
+    extra.write_text("fracture_node:\n  ros__parameters:\n    radials: 9\n    concentrics: 3\n")
+    process = ros2_run("glass_fracture_node", "fracture_node", "--ros-args", "--params-file",
+                       str(ROOT / "config" / "fracture_node.yaml"), "--params-file", str(extra), domain_id=domain)
+    try:
+        with ros_context(domain) as (context, executor):
+            node = rclpy.create_node("file_tester", context=context)
+            executor.add_node(node)
+            client = node.create_client(Fracture, "/fracture")
+            result = call(executor, client, Fracture.Request(contact=contact_msg()), timeout=60).result
+            assert result.success, result.reason
+            assert radial_count(result) == 9
+            assert result.parameters.concentrics.value == 3 and result.parameters.concentrics.origin == 2
+            node.destroy_node()
+    finally:
+        stop(process)
+
+
+def test_bad_params_file_exits_with_code_2(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("fracture_node:\n  ros__parameters:\n    radials: -3\n")
+    process = ros2_run("glass_fracture_node", "fracture_node", "--ros-args", "--params-file", str(bad),
+                       domain_id=fresh_domain(), log_path=tmp_path / "log.txt")
+    try:
+        code = process.wait(60)
+    finally:
+        stop(process)
+    assert code == 2
+    assert "radials" in (tmp_path / "log.txt").read_text()
