@@ -39,7 +39,6 @@ class Network:
         self._static = np.concatenate(segs)                      # (S, 2, 2)
         self._static_is_edge = np.ones(len(self._static), bool)
         self._tree = None
-        self._accepted: dict[int, np.ndarray] = {}
         self._same: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._generation: list[np.ndarray] = []
 
@@ -49,8 +48,17 @@ class Network:
             self._tree = shapely.STRtree(shapely.linestrings(self._static))
         return self._tree
 
+    def begin_generation(self, paths: np.ndarray) -> None:
+        """Start resolving ``paths`` (m, K+1, 2); none is accepted yet."""
+        self._paths = paths
+        self._accepted_len = np.zeros(len(paths), np.int64)      # points kept of each accepted crack
+        self._tails = np.zeros((len(paths), 2))
+
     def accept(self, i: int, polyline: np.ndarray) -> None:
-        self._accepted[i] = polyline
+        """Crack ``i`` keeps ``polyline``: its tentative points then one cut tail point."""
+        self._accepted_len[i] = len(polyline)
+        if len(polyline):
+            self._tails[i] = polyline[-1]
         if len(polyline) >= 2:
             self._generation.append(np.stack([polyline[:-1], polyline[1:]], axis=1))
 
@@ -60,7 +68,6 @@ class Network:
             self._static = np.concatenate([self._static, new])
             self._static_is_edge = np.concatenate([self._static_is_edge, np.zeros(len(new), bool)])
         self._tree = None
-        self._accepted.clear()
         self._same.clear()
         self._generation = []
 
@@ -71,23 +78,21 @@ class Network:
         if i not in self._same:
             return best_pos, best_point
         k, j, kj = self._same[i]
-        alive = np.array([jj in self._accepted and kk < len(self._accepted[jj]) - 1 for jj, kk in zip(j, kj)], bool)
+        alive = kj < self._accepted_len[j] - 1                    # that segment of j exists
         if not alive.any():
             return best_pos, best_point
         k, j, kj = k[alive], j[alive], kj[alive]
-        q0 = np.array([self._accepted[jj][kk] for jj, kk in zip(j, kj)])
-        q1 = np.array([self._accepted[jj][kk + 1] for jj, kk in zip(j, kj)])
+        q0 = self._paths[j, kj]
+        last = kj + 1 == self._accepted_len[j] - 1                # j's last segment ends at its cut tail
+        q1 = np.where(last[:, None], self._tails[j], self._paths[j, kj + 1])
         p0, p1 = path[k], path[k + 1]
         t, u = segment_params(p0, p1, q0, q1)
         ok = (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)
-        point = p0 + np.nan_to_num(t)[:, None] * (p1 - p0)
-        ok &= np.linalg.norm(point - path[0], axis=1) > START_TOLERANCE * np.linalg.norm(p1 - p0, axis=1)
         if ok.any():
-            pos = k + t
-            pos[~ok] = np.inf
+            pos = np.where(ok, k + np.nan_to_num(t), np.inf)
             q = int(np.argmin(pos))
             if pos[q] < best_pos:
-                best_pos, best_point = float(pos[q]), point[q]
+                best_pos, best_point = float(pos[q]), p0[q] + t[q] * (p1[q] - p0[q])
         return best_pos, best_point
 
 
@@ -99,6 +104,7 @@ def first_hits(network: Network, paths: np.ndarray) -> tuple[np.ndarray, np.ndar
     """
     m, k1, _ = paths.shape
     n_seg = k1 - 1
+    network.begin_generation(paths)
     p0 = paths[:, :-1].reshape(-1, 2)
     p1 = paths[:, 1:].reshape(-1, 2)
     lines = shapely.linestrings(np.stack([p0, p1], axis=1))
@@ -108,14 +114,18 @@ def first_hits(network: Network, paths: np.ndarray) -> tuple[np.ndarray, np.ndar
 
     pos = np.full(m, np.inf)
     point = np.full((m, 2), np.nan)
-    a, b = network.static_tree().query(lines, predicate="intersects")
+    # bounding-box candidates from the tree (C), the exact crossing test in numpy
+    a, b = network.static_tree().query(lines)
     if len(a):
         q0, q1 = network._static[b, 0], network._static[b, 1]
         t, u = segment_params(p0[a], p1[a], q0, q1)
-        hit = p0[a] + np.nan_to_num(t)[:, None] * (p1[a] - p0[a])
+        crossing = (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)
+        a, b, t, q0, q1 = a[crossing], b[crossing], t[crossing], q0[crossing], q1[crossing]
+    if len(a):
+        hit = p0[a] + t[:, None] * (p1[a] - p0[a])
         seg_len = np.linalg.norm(p1[a] - p0[a], axis=1)
-        ok = np.isfinite(t) & (np.linalg.norm(hit - start[seg_owner[a]], axis=1) > START_TOLERANCE * seg_len)
-        where = seg_index[a] + np.clip(np.nan_to_num(t, nan=0.0), 0.0, 1.0)
+        ok = np.linalg.norm(hit - start[seg_owner[a]], axis=1) > START_TOLERANCE * seg_len
+        where = seg_index[a] + t
         where[~ok] = np.inf
         order = np.lexsort((where, seg_owner[a]))
         owner_sorted = seg_owner[a][order]
@@ -124,9 +134,16 @@ def first_hits(network: Network, paths: np.ndarray) -> tuple[np.ndarray, np.ndar
         point[seg_owner[a][firsts]] = hit[firsts]
 
     tree = shapely.STRtree(lines)
-    a, b = tree.query(lines, predicate="intersects")
+    a, b = tree.query(lines)
     keep = seg_owner[b] < seg_owner[a]                            # only earlier cracks can stop crack a
     a, b = a[keep], b[keep]
+    if len(a):
+        t, u = segment_params(p0[a], p1[a], p0[b], p1[b])
+        crossing = (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)
+        hit = p0[a] + np.nan_to_num(t)[:, None] * (p1[a] - p0[a])
+        seg_len = np.linalg.norm(p1[a] - p0[a], axis=1)
+        crossing &= np.linalg.norm(hit - start[seg_owner[a]], axis=1) > START_TOLERANCE * seg_len
+        a, b = a[crossing], b[crossing]
     if len(a):
         owner = seg_owner[a]
         order = np.argsort(owner, kind="stable")

@@ -123,6 +123,9 @@ def pattern(polygon: shapely.Polygon, impact: np.ndarray, params, seed: int) -> 
             break
         child_starts = np.array([c[0] for c in children])
         child_headings = np.array([c[1] for c in children])
+        outline = shapely.get_coordinates(polygon.exterior)
+        child_reach = float(np.max(np.linalg.norm(outline[None, :, :] - child_starts[:, None, :], axis=2)))
+        n_steps = max(2, math.ceil(WALK_REACH_FACTOR * child_reach / step))
         paths = walk(rng_b, child_starts, child_headings, n_steps, step, float(params["radial_curviness"]),
                      float(params["radial_jaggedness"]))
         chance = chance * chance            # the thesis squares the branch chance each generation

@@ -91,18 +91,17 @@ def extrude(faces: np.ndarray, pane: shapely.Polygon, thickness: float, density:
     vertices[top, :2] = xy
     vertices[top, 2] = 0.5 * h
     # -- caps: earcut per shard (sequential by nature: one polygon at a time)
+    ring_bounds = np.searchsorted(ring_shard, np.arange(n + 1)).tolist()
+    starts, sizes, ring_ends = v2_start.tolist(), counts.tolist(), ring_end.tolist()
+    xy_c = np.ascontiguousarray(xy)
     cap_tris = []
-    cap_shard = []
-    ring_bounds = np.searchsorted(ring_shard, np.arange(n + 1))
     for s in range(n):
-        r0, r1 = ring_bounds[s], ring_bounds[s + 1]
-        ends = (ring_end[r0:r1] - v2_start[s]).astype(np.uint32)
-        pts = xy[v2_start[s]: v2_start[s] + counts[s]]
-        tri = mapbox_earcut.triangulate_float64(pts, ends).reshape(-1, 3)
-        cap_tris.append(tri)
-        cap_shard.append(np.full(len(tri), s))
-    cap = np.concatenate(cap_tris).astype(np.int64) if cap_tris else np.zeros((0, 3), np.int64)
-    cap_owner = np.concatenate(cap_shard) if cap_shard else np.zeros(0, np.int64)
+        r0, r1, base = ring_bounds[s], ring_bounds[s + 1], starts[s]
+        ends = np.array([e - base for e in ring_ends[r0:r1]], np.uint32)
+        cap_tris.append(mapbox_earcut.triangulate_float64(xy_c[base: base + sizes[s]], ends))
+    tri_count = np.array([len(t) // 3 for t in cap_tris], np.int64)
+    cap_owner = np.repeat(np.arange(n), tri_count)
+    cap = np.concatenate(cap_tris).astype(np.int64).reshape(-1, 3) if cap_tris else np.zeros((0, 3), np.int64)
     # orient cap triangles counter-clockwise in XY (normal +z) with vectorised signed areas
     g = cap + v2_start[cap_owner][:, None]
     a, b, c = xy[g[:, 0]], xy[g[:, 1]], xy[g[:, 2]]
@@ -118,7 +117,7 @@ def extrude(faces: np.ndarray, pane: shapely.Polygon, thickness: float, density:
     side2 = np.stack([i0, i1 + cnt, i0 + cnt], axis=1)
     mid = 0.5 * (xy + xy[nxt])
     tol = 1e-9 * max(1.0, float(np.max(np.abs(pane.bounds))))
-    on_edge = shapely.dwithin(pane.boundary, shapely.points(mid), tol)
+    on_edge = on_boundary(pane, mid, tol)
     edge_kind = np.where(on_edge, EDGE, CRACK).astype(np.uint8)
     # -- gather per shard: bottom caps, top caps, sides
     tri_parts = np.concatenate([bottom_tris, top_tris, side1, side2])
@@ -133,6 +132,21 @@ def extrude(faces: np.ndarray, pane: shapely.Polygon, thickness: float, density:
     return Shards(vertices=vertices, vertex_offsets=v_start.astype(np.uint32), triangles=triangles,
                   triangle_offsets=triangle_offsets, face_kinds=face_kinds, area=area, volume=area * h,
                   mass=area * h * density, centroid=centroid, inertia=inertia, polygons=faces)
+
+
+def on_boundary(pane: shapely.Polygon, points: np.ndarray, tol: float) -> np.ndarray:
+    """Which ``points`` (m) lie within ``tol`` of the pane's outline or a hole's edge."""
+    rings = [np.asarray(pane.exterior.coords)] + [np.asarray(r.coords) for r in pane.interiors]
+    segs = np.concatenate([np.stack([r[:-1], r[1:]], axis=1) for r in rings])
+    if len(segs) > 64:
+        return shapely.dwithin(pane.boundary, shapely.points(points), tol)
+    out = np.zeros(len(points), bool)
+    for a, b in segs:                                  # few edges: one vectorised pass per edge
+        d = b - a
+        t = np.clip(((points - a) @ d) / max(d @ d, 1e-300), 0.0, 1.0)
+        near = points - (a + t[:, None] * d)
+        out |= np.einsum("ij,ij->i", near, near) <= tol * tol
+    return out
 
 
 def mass_properties(xy: np.ndarray, nxt: np.ndarray, shard_of: np.ndarray, n: int, h: float, density: float):
