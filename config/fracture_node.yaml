@@ -17,6 +17,6 @@ fracture_node:
     radius_exp: derived           # ratio
     concentric_mode: 0            # 0 = chords between radials, 1 = rings
     terminating_distance: 0.0     # m, 0 = no limit
-    force_falloff: 5.0            # 1/m
+    force_falloff: 0.02           # m, impulse decay length (0 = touched shards only)
     min_shard_area: 1.0e-6        # m^2
     max_shards: 50000

@@ -1,90 +1,160 @@
-"""`make demo`: start the fracture node as its own process, send it the default contact over DDS,
-receive the shards, print the derived parameters and write a pattern preview (SVG + PNG)."""
+"""`make demo`: a baseball thrown through a framed 1 m window.
+
+Starts glass_fracture_node and glass_sim_node as their own processes (where `ros2 run` finds them)
+on config/scenes/demo.yaml, records contacts, shards, shard_poses, /clock and sim_events to a
+rosbag2 file under out/, prints a summary, and renders from the bag:
+out/demo_contact_sheet.png (moments of the break) and out/demo_pattern.svg/.png (the crack pattern).
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import pathlib
+import shutil
 import sys
 import time
 
 import numpy as np
 import rclpy
-from glass_fracture_msgs_py.msg import ContactEvent, ShardArray
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
 
-from glass_fracture_node.contacts import contact_msg
-from glass_fracture_node.convert import pattern_from_msg, shards_from_msg, unpacked
-from glass_fracture_node.core.parameters import ORIGIN_NAMES, PARAMETERS
 from glass_fracture_node.launching import ros2_run, stop
 from glass_fracture_node.node import SHARDS_QOS
 from glass_fracture_node.preview import render_png, render_svg
+from glass_sim_node.contact_sheet import read_bag, render_contact_sheet
+from glass_sim_node.recording import BagRecorder
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def say(text: str) -> None:
+    print(f"[demo] {text}", flush=True)
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="out", help="output folder")
-    parser.add_argument("--speed", type=float, default=10.0, help="impact speed, m/s")
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--out", default="out")
+    parser.add_argument("--scene", default=str(ROOT / "config" / "scenes" / "demo.yaml"))
+    parser.add_argument("--timeout", type=float, default=600.0, help="s of wall time for the whole run")
     args = parser.parse_args()
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    bag = out / "demo_bag"
+    if bag.exists():
+        shutil.rmtree(bag)
     domain = int(os.environ.get("ROS_DOMAIN_ID", "57"))
-    print(f"[demo] starting fracture_node (ros2 run glass_fracture_node fracture_node), DDS domain {domain}, loopback")
-    process = ros2_run("glass_fracture_node", "fracture_node", domain_id=domain, log_path=out / "fracture_node.log")
+    rclpy.init(domain_id=domain)
+    node = rclpy.create_node("demo_recorder")
+    events: list[dict] = []
+
+    def on_event(msg: String) -> None:
+        event = json.loads(msg.data)
+        events.append(event)
+        if event["event"] in ("contact", "swap", "timeout", "fracture_failed", "done", "error"):
+            say(f"sim: {event['event']} at t = {event['time']:.4f} s")
+
+    recorder = BagRecorder(node, bag, qos={"/shards": SHARDS_QOS})
+    node.create_subscription(String, "/sim_events", on_event, 100)
+    say(f"DDS domain {domain}, loopback only; recording to {bag}")
+    fracture = ros2_run("glass_fracture_node", "fracture_node", domain_id=domain, log_path=out / "fracture_node.log")
+    sim = None
     try:
-        rclpy.init(domain_id=domain)
-        node = rclpy.create_node("demo")
-        received: list[ShardArray] = []
-        node.create_subscription(ShardArray, "shards", lambda m: received.append(m), SHARDS_QOS)
-        pub = node.create_publisher(ContactEvent, "contacts", 10)
-        deadline = time.monotonic() + 60
-        while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
-            if process.poll() is not None:
-                print(f"[demo] fracture_node exited with {process.returncode}; see {out / 'fracture_node.log'}")
-                return 1
-            rclpy.spin_once(node, timeout_sec=0.1)
-        contact = contact_msg(speed=args.speed)
-        print("[demo] contact: baseball 0.145 kg at %.1f m/s on a 1 m x 1 m x 6 mm framed annealed pane, "
-              "point (%.2f, %.2f) m" % (args.speed, contact.point_pane.x, contact.point_pane.y))
-        sent = time.perf_counter()
-        pub.publish(contact)
-        while not received and time.monotonic() < deadline:
-            rclpy.spin_once(node, timeout_sec=0.1)
-        if not received:
-            print("[demo] no shards arrived within 60 s")
+        time.sleep(0.5)
+        say(f"starting glass_sim_node on {pathlib.Path(args.scene).name}")
+        sim = ros2_run("glass_sim_node", "sim_node", "--ros-args", "-p", f"scene:={args.scene}",
+                       "-p", "exit_when_done:=true", "-p", "start_paused:=true", domain_id=domain,
+                       log_path=out / "sim_node.log")
+        deadline = time.monotonic() + args.timeout
+        resume = node.create_client(Trigger, "/glass_sim_node/resume")
+        while time.monotonic() < deadline and sim.poll() is None and not (
+                resume.service_is_ready() and recorder.matched() and node.count_subscribers("/contacts") >= 2):
+            rclpy.spin_once(node, timeout_sec=0.05)       # the recorder and the fracture node must hear it all
+        if sim.poll() is not None:
+            say(f"glass_sim_node exited with {sim.returncode}; see {out / 'sim_node.log'}")
             return 1
-        latency = time.perf_counter() - sent
-        msg = received[0]
-        if not msg.success:
-            print(f"[demo] fracture failed: {msg.reason}")
+        future = resume.call_async(Trigger.Request())
+        rclpy.spin_until_future_complete(node, future, timeout_sec=30)
+        say("world running")
+        last_report = time.monotonic()
+        while time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.05)
+            if any(e["event"] in ("done", "error") for e in events) or sim.poll() is not None:
+                break
+            if time.monotonic() - last_report > 5:
+                last_report = time.monotonic()
+                say(f"... {recorder.counts.get('/shard_poses', 0)} pose messages recorded")
+        for _ in range(40):                            # the last messages in flight
+            rclpy.spin_once(node, timeout_sec=0.05)
+        if sim.poll() not in (None, 0):
+            say(f"glass_sim_node exited with {sim.returncode}; see {out / 'sim_node.log'}")
             return 1
-        p = msg.parameters
-        print(f"[demo] shards received over DDS after {1000 * latency:.0f} ms")
-        print("[demo] derived parameters:")
-        print(f"    plate modulus E' = {p.plate_modulus:.4g} Pa, wave speed c = {p.wave_speed:.5g} m/s")
-        print(f"    impact speed V = {p.impact_speed:.4g} m/s, V-hat = {p.speed_hat:.4g}, "
-              f"kinetic energy = {p.kinetic_energy:.4g} J, branch radius = {p.branch_radius:.3g} m")
-        for name, spec in PARAMETERS.items():
-            value = getattr(p, name)
-            shown = f"{int(value.value)}" if spec.integer else f"{value.value:.5g}"
-            print(f"    {name:22s} = {shown:>10s} {spec.unit:6s} ({ORIGIN_NAMES[value.origin]})")
-        data = shards_from_msg(msg)
-        cracks = pattern_from_msg(msg.pattern)
-        counts = {f: sum(1 for g, _ in cracks if g == f) for f in (0, 1, 2)}
-        print(f"[demo] {len(data['meshes'])} shards; cracks: {counts[0]} radial, {counts[1]} branch, "
-              f"{counts[2]} concentric; total area {data['area'].sum():.9f} m^2, mass {data['mass'].sum():.4f} kg")
-        outline = unpacked(contact.pane.outline_xy, np.float64).reshape(-1, 2)
-        bounds = (*outline.min(axis=0), *outline.max(axis=0))
-        title = (f"{len(data['meshes'])} shards - {counts[0]} radials, {counts[1]} branches, {counts[2]} concentric - "
-                 f"V = {p.impact_speed:.1f} m/s, V-hat = {p.speed_hat:.0f}")
-        render_svg(out / "demo_pattern.svg", data["meshes"], cracks, bounds, title)
-        render_png(out / "demo_pattern.png", data["meshes"], cracks, bounds, title)
-        print(f"[demo] wrote {out / 'demo_pattern.svg'} and {out / 'demo_pattern.png'}")
-        node.destroy_node()
-        return 0
     finally:
+        recorder.close()
+        if sim is not None:
+            stop(sim)
+        stop(fracture)
+        node.destroy_node()
         rclpy.try_shutdown()
-        stop(process)
+    say("recorded " + ", ".join(f"{k}: {v}" for k, v in sorted(recorder.counts.items())))
+    return summarise(bag, out)
+
+
+def summarise(bag: pathlib.Path, out: pathlib.Path) -> int:
+    rec = read_bag(bag)
+    swaps = [e for e in rec.events if e["event"] == "swap"]
+    if not rec.contacts or not swaps:
+        say("no contact or no swap recorded; see the node logs under " + str(out))
+        return 1
+    contact, swap = rec.contacts[0], swaps[0]
+    shards = next(s for s in rec.shards if s.contact_id == contact.contact_id)
+    p = shards.parameters
+    v = np.array([contact.velocity.x, contact.velocity.y, contact.velocity.z])
+    print()
+    print("  contact time        %.4f s (sim time)" % (contact.header.stamp.sec + 1e-9 * contact.header.stamp.nanosec))
+    print("  impact speed        %.2f m/s normal, %.2f m/s total" % (p.impact_speed, np.linalg.norm(v)))
+    print("  V-hat               %.1f" % p.speed_hat)
+    print("  kinetic energy      %.2f J" % p.kinetic_energy)
+    print("  radials             %d (%s)" % (p.radials.value, ["derived", "default", "override"][p.radials.origin]))
+    print("  concentrics         %d" % p.concentrics.value)
+    print("  shards              %d (%d held by the frame)" % (swap["shards"], swap["held"]))
+    brought = np.array(swap["momentum_brought"])
+    given, kept = np.array(swap["momentum_given"]), np.array(swap["momentum_kept"])
+    print("  momentum            brought %.4f, given %.4f + kept %.4f kg m/s, error %.2e %%"
+          % (np.linalg.norm(brought), np.linalg.norm(given), np.linalg.norm(kept), 100 * swap["momentum_error"]))
+    print("  impactor after      %.2f m/s" % np.linalg.norm(swap["impactor_velocity_after"]))
+    print("  sim time recorded   %.3f s, %d pose messages" % (rec.clock[-1] if rec.clock else 0.0, len(rec.poses)))
+    print()
+    sheet = render_contact_sheet(bag, out / "demo_contact_sheet.png")
+    say(f"wrote {sheet}")
+    cracks = _pattern(shards)
+    meshes = _meshes(shards)
+    outline = np.asarray(contact.pane.outline_xy, float).reshape(-1, 2)
+    bounds = (*outline.min(axis=0), *outline.max(axis=0))
+    title = f"{len(meshes)} shards - V = {p.impact_speed:.1f} m/s, V-hat = {p.speed_hat:.0f}"
+    render_svg(out / "demo_pattern.svg", meshes, cracks, bounds, title)
+    render_png(out / "demo_pattern.png", meshes, cracks, bounds, title)
+    say(f"wrote {out / 'demo_pattern.svg'} and {out / 'demo_pattern.png'}")
+    return 0
+
+
+def _pattern(shards):
+    points = np.asarray(shards.pattern.points_xy, np.float32).reshape(-1, 2)
+    offsets = np.r_[np.asarray(shards.pattern.polyline_offsets, np.int64), len(points)]
+    families = np.asarray(shards.pattern.families, np.uint8)
+    return [(int(families[i]), points[offsets[i]: offsets[i + 1]]) for i in range(len(families))]
+
+
+def _meshes(shards):
+    vertices = np.asarray(shards.vertices, np.float32).reshape(-1, 3)
+    triangles = np.asarray(shards.triangles, np.uint32).reshape(-1, 3)
+    kinds = np.asarray(shards.face_kinds, np.uint8)
+    v_off = np.r_[np.asarray(shards.vertex_offsets, np.int64), len(vertices)]
+    t_off = np.r_[np.asarray(shards.triangle_offsets, np.int64), len(triangles)]
+    return [(vertices[v_off[i]: v_off[i + 1]], triangles[t_off[i]: t_off[i + 1]], kinds[t_off[i]: t_off[i + 1]])
+            for i in range(len(v_off) - 1)]
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/FractureParameters.msg"
   "msg/CrackPattern.msg"
   "msg/ShardArray.msg"
+  "msg/ShardPoses.msg"
   "srv/Fracture.srv"
   DEPENDENCIES std_msgs geometry_msgs
 )

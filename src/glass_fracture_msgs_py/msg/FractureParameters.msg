@@ -23,6 +23,6 @@ FractureValue radius_exp             # ratio, each ring radius = previous * radi
 FractureValue concentric_mode        # 0 = chords between neighbouring radials, 1 = rings
 # Limits
 FractureValue terminating_distance   # m, cracks stop this far from the impact; 0 = no limit
-FractureValue force_falloff          # 1/m, momentum falloff for the simulation; 0 = only touched shards move
+FractureValue force_falloff          # m, decay length of the impulse beyond the touched shards; 0 = only touched shards move
 FractureValue min_shard_area         # m^2, slivers below this merge into a neighbour
 FractureValue max_shards             # count, requests predicted above this are refused

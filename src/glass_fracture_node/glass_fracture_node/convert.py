@@ -18,7 +18,7 @@ from .core.pipeline import FractureResult
 
 def packed(values: np.ndarray, typecode: str) -> array.array:
     """A numpy array as an ``array.array`` (what rclpy stores for numeric sequences) without a Python loop."""
-    dtype = {"f": np.float32, "d": np.float64, "I": np.uint32, "B": np.uint8}[typecode]
+    dtype = {"f": np.float32, "d": np.float64, "I": np.uint32, "B": np.uint8, "Q": np.uint64}[typecode]
     out = array.array(typecode)
     out.frombytes(np.ascontiguousarray(values, dtype=dtype).tobytes())
     return out

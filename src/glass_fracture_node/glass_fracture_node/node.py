@@ -7,6 +7,7 @@ that takes a number in its range or the string ``derived`` (use physics / the do
 
 from __future__ import annotations
 
+import collections
 import math
 import time
 import traceback
@@ -28,6 +29,7 @@ from .core.parameters import PARAMETERS, check_override
 DERIVED_WORDS = ("derived", "default", "")
 SHARDS_QOS = QoSProfile(depth=4, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 CONTACTS_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+SERVED_CACHE = 8
 
 
 def descriptor(name: str) -> ParameterDescriptor:
@@ -65,6 +67,9 @@ class FractureNode(Node):
         self.shards_pub = self.create_publisher(ShardArray, "shards", SHARDS_QOS)
         self.create_subscription(ContactEvent, "contacts", self._on_contact, CONTACTS_QOS)
         self.create_service(Fracture, "fracture", self._on_fracture)
+        # A contact repeated on the topic (a simulation re-sending after a late discovery) is answered
+        # from here instead of being computed again; changed parameters make a new key.
+        self._served: collections.OrderedDict = collections.OrderedDict()
         # Values loaded from a --params-file are checked too: a bad file fails loudly at start.
         for name in PARAMETERS:
             parameter_override(name, self.get_parameter(name).value)
@@ -121,7 +126,20 @@ class FractureNode(Node):
             return failure_msg(contact, f"internal error: {type(exc).__name__}: {exc}")
 
     def _on_contact(self, contact: ContactEvent) -> None:
-        self.shards_pub.publish(self.fracture(contact))
+        try:
+            key = (contact.contact_id, contact.seed, tuple(sorted(self.node_overrides().items())))
+        except FractureError:
+            key = None
+        if key is not None and key in self._served:
+            self.get_logger().info(f"contact {contact.contact_id} repeated: sending the shards again")
+            self.shards_pub.publish(self._served[key])
+            return
+        result = self.fracture(contact)
+        if key is not None:
+            self._served[key] = result
+            while len(self._served) > SERVED_CACHE:
+                self._served.popitem(last=False)
+        self.shards_pub.publish(result)
 
     def _on_fracture(self, request: Fracture.Request, response: Fracture.Response) -> Fracture.Response:
         response.result = self.fracture(request.contact, list(request.override_names), list(request.override_values))

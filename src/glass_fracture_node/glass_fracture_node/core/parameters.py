@@ -61,7 +61,7 @@ PARAMETERS: dict[str, Spec] = {s.name: s for s in [
     Spec("radius_exp", "ratio", 1.0, 10.0, False, "growth of each concentric radius over the previous one"),
     Spec("concentric_mode", "enum", 0, 1, True, "0 = chords between neighbouring radials, 1 = jittered rings"),
     Spec("terminating_distance", "m", 0.0, 1.0e3, False, "cracks stop this far from the impact; 0 = no limit"),
-    Spec("force_falloff", "1/m", 0.0, 1.0e3, False, "decay of the impulse with distance, for the simulation; 0 = only touched shards move"),
+    Spec("force_falloff", "m", 0.0, 100.0, False, "decay length of the impulse beyond the touched shards, for the simulation; 0 = only touched shards move"),
     Spec("min_shard_area", "m^2", 0.0, 1.0, False, "shards smaller than this merge into a neighbour"),
     Spec("max_shards", "count", 1, 10_000_000, True, "refuse fractures predicted to make more shards than this"),
 ]}
@@ -155,7 +155,7 @@ def derive(material, thickness: float, velocity: Iterable[float], impactor_mass:
     put("radius_exp", min(10.0, max(1.0, ratio ** (1.0 / (k - 1)))) if k > 1 else 1.0, DEFAULT)
     put("concentric_mode", 0, DEFAULT)
     put("terminating_distance", 0.0, DEFAULT)
-    put("force_falloff", 5.0, DEFAULT)
+    put("force_falloff", 0.02, DEFAULT)
     put("min_shard_area", 1.0e-6, DEFAULT)
     put("max_shards", 50_000, DEFAULT)
     return Parameters(values, origins, e_plate, c, speed, v_hat, energy, r_b, reach)

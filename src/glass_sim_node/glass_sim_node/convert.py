@@ -1,0 +1,84 @@
+"""Sim data <-> messages: contacts out, shards in, poses and markers out."""
+
+from __future__ import annotations
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Point
+from glass_fracture_msgs_py.msg import ContactEvent, Material, Pane, ShardArray, ShardPoses
+from std_msgs.msg import ColorRGBA
+from visualization_msgs.msg import Marker
+
+from glass_fracture_node.convert import packed, shards_from_msg
+
+from .scene import MATERIAL_FIELDS
+from .world import Contact, ShardSet
+
+CRACK_COLOUR = ColorRGBA(r=1.0, g=0.55, b=0.1, a=0.9)
+SURFACE_COLOUR = ColorRGBA(r=0.6, g=0.8, b=1.0, a=0.45)
+
+
+def stamp(seconds: float) -> Time:
+    ns = int(round(seconds * 1e9))
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def contact_to_msg(contact: Contact, contact_id: int, seed: int) -> ContactEvent:
+    spec = contact.pane
+    pane = Pane(id=spec.id, thickness=float(spec.thickness), framed=bool(spec.framed))
+    pane.pose.position.x, pane.pose.position.y, pane.pose.position.z = map(float, spec.pose.position)
+    q = spec.pose.quaternion
+    pane.pose.orientation.x, pane.pose.orientation.y, pane.pose.orientation.z, pane.pose.orientation.w = map(float, q)
+    pane.outline_xy = packed(np.asarray(spec.outline, float).ravel(), "d")
+    if spec.holes:
+        pane.holes_xy = packed(np.concatenate(spec.holes).ravel(), "d")
+        pane.hole_offsets = packed(np.cumsum([0] + [len(h) for h in spec.holes[:-1]]), "I")
+    if isinstance(spec.material, dict):
+        pane.material = Material(name=str(spec.material.get("name", "custom")), custom=True,
+                                 **{f: float(spec.material[f]) for f in MATERIAL_FIELDS})
+    else:
+        pane.material = Material(name=spec.material)
+    msg = ContactEvent(contact_id=contact_id, pane=pane, impactor_id=contact.impactor.id,
+                       impactor_mass=float(contact.impactor.mass), impactor_radius=float(contact.impactor.radius),
+                       seed=seed)
+    msg.header.stamp = stamp(contact.time)
+    msg.header.frame_id = "world"
+    msg.point_world.x, msg.point_world.y, msg.point_world.z = map(float, contact.point_world)
+    msg.point_pane.x, msg.point_pane.y, msg.point_pane.z = map(float, contact.point_pane)
+    msg.normal.x, msg.normal.y, msg.normal.z = map(float, contact.normal)
+    msg.velocity.x, msg.velocity.y, msg.velocity.z = map(float, contact.velocity)
+    return msg
+
+
+def shard_set_from_msg(msg: ShardArray) -> ShardSet:
+    data = shards_from_msg(msg)
+    meshes = [(v.astype(np.float64), t.astype(np.int64), k) for v, t, k in data["meshes"]]
+    return ShardSet(int(msg.contact_id), meshes, data["mass"].copy(), data["centroid"].copy(), data["inertia"].copy(),
+                    float(msg.parameters.force_falloff.value))
+
+
+def poses_to_msg(time: float, ids, index, poses, impactor_ids, impactor_poses) -> ShardPoses:
+    msg = ShardPoses(impactor_ids=list(impactor_ids))
+    msg.header.stamp = stamp(time)
+    msg.header.frame_id = "world"
+    msg.contact_id = packed(ids, "Q")
+    msg.shard_index = packed(index, "I")
+    msg.poses = packed(np.asarray(poses).ravel(), "d")
+    msg.impactor_poses = packed(np.asarray(impactor_poses).ravel(), "d")
+    return msg
+
+
+def shard_markers(shards: ShardSet) -> list[Marker]:
+    """One TRIANGLE_LIST marker per shard (pane frame points; the pose is set at publish time)."""
+    markers = []
+    for i, (vertices, triangles, kinds) in enumerate(shards.meshes):
+        m = Marker(ns=f"contact_{shards.contact_id}", id=i, type=Marker.TRIANGLE_LIST, action=Marker.ADD)
+        m.header.frame_id = "world"
+        m.scale.x = m.scale.y = m.scale.z = 1.0
+        m.color = SURFACE_COLOUR
+        corners = vertices[triangles.ravel()]
+        m.points = [Point(x=float(x), y=float(y), z=float(z)) for x, y, z in corners]
+        colours = np.repeat(kinds, 3)
+        m.colors = [CRACK_COLOUR if k == 1 else SURFACE_COLOUR for k in colours]
+        markers.append(m)
+    return markers

@@ -1,0 +1,318 @@
+"""``glass_sim_node``: a pybullet world that publishes contacts and swaps struck panes for shards.
+
+Publishes ``contacts`` (ContactEvent), ``shard_poses`` (ShardPoses), ``/clock``, ``shard_markers``
+(MarkerArray) and ``sim_events`` (std_msgs/String, one JSON object per event); subscribes
+``shards`` (ShardArray). Services ``~/reset``, ``~/pause``, ``~/resume`` (std_srvs/Trigger).
+The world runs in its own thread; only that thread touches pybullet.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import random
+import threading
+import time
+
+import numpy as np
+import rclpy
+from glass_fracture_msgs_py.msg import ContactEvent, ShardArray, ShardPoses
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
+from visualization_msgs.msg import MarkerArray
+
+from glass_fracture_node.core import FractureError, load_materials
+
+from .convert import contact_to_msg, poses_to_msg, shard_markers, shard_set_from_msg, stamp
+from .scene import SceneError, load_scene
+from .world import World
+
+SHARDS_QOS = QoSProfile(depth=4, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+#: s between re-sends of a contact whose shards have not come back (the fracture node answers repeats from a cache)
+RESEND_INTERVAL = 1.0
+
+
+def default_scene() -> str:
+    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        candidate = pathlib.Path(prefix) / "share" / "glass_sim_node" / "config" / "scenes" / "demo.yaml"
+        if prefix and candidate.is_file():
+            return str(candidate)
+    return "config/scenes/demo.yaml"
+
+
+def _range(low: float, high: float, text: str) -> ParameterDescriptor:
+    return ParameterDescriptor(description=text, floating_point_range=[FloatingPointRange(from_value=low, to_value=high)])
+
+
+class SimNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("glass_sim_node", **kwargs)
+        self.declare_parameter("scene", default_scene(), ParameterDescriptor(description="scene YAML file", read_only=True))
+        self.declare_parameter("materials_file", "", ParameterDescriptor(description="materials YAML; empty = installed", read_only=True))
+        self.declare_parameter("real_time", False, ParameterDescriptor(
+            description="true: step at wall-clock pace and swap when shards arrive; false: lockstep, as fast as possible"))
+        self.declare_parameter("swap_timeout", 10.0, _range(0.01, 600.0, "s to wait for shards before the pane stays whole"))
+        self.declare_parameter("pose_rate", 60.0, _range(0.1, 10000.0, "Hz of sim time for shard_poses"))
+        self.declare_parameter("marker_rate", 1.0, _range(0.0, 100.0, "Hz of sim time for shard_markers; 0 = off"))
+        self.declare_parameter("breaking_speed", 0.0, _range(0.0, 1e4, "m/s normal impact speed below which panes hold"))
+        self.declare_parameter("hold_release_speed", 2.0, _range(0.0, 1e4, "m/s: framed edge shards given more leave the frame"))
+        self.declare_parameter("exit_when_done", False, ParameterDescriptor(description="exit after the scene's duration"))
+        self.declare_parameter("start_paused", False, ParameterDescriptor(
+            description="wait for ~/resume before the first step (lets recorders and viewers connect)"))
+        materials_path = self.get_parameter("materials_file").value or None
+        library = load_materials(materials_path)
+        self.materials = {name: {f: getattr(m, f) for f in ("friction", "restitution", "density")}
+                          for name, m in library.items()}
+        self.scene = load_scene(self.get_parameter("scene").value, self.materials)
+        self.world = World(self.scene, self.materials, breaking_speed=self.get_parameter("breaking_speed").value,
+                           hold_release_speed=self.get_parameter("hold_release_speed").value)
+        self.contacts_pub = self.create_publisher(ContactEvent, "contacts", RELIABLE)
+        self.poses_pub = self.create_publisher(ShardPoses, "shard_poses", RELIABLE)
+        self.clock_pub = self.create_publisher(Clock, "/clock", 10)
+        self.markers_pub = self.create_publisher(MarkerArray, "shard_markers", 1)
+        self.events_pub = self.create_publisher(String, "sim_events", RELIABLE)
+        self.create_subscription(ShardArray, "shards", self._on_shards, SHARDS_QOS)
+        self.create_service(Trigger, "~/reset", self._on_reset)
+        self.create_service(Trigger, "~/pause", self._on_pause)
+        self.create_service(Trigger, "~/resume", self._on_resume)
+        self._lock = threading.Lock()
+        self._arrived: dict[int, ShardArray] = {}
+        self._waiting: dict[int, object] = {}          # contact id -> world Contact
+        self._wake = threading.Event()
+        self._paused = bool(self.get_parameter("start_paused").value)
+        self._reset_requested = False
+        self._stop = False
+        self.done = threading.Event()
+        self._session = random.getrandbits(31) << 20   # contact ids differ between runs; pattern seeds do not
+        self._markers: dict[int, list] = {}             # built on first demand: RViz may never look
+        self._shard_sets: dict[int, object] = {}
+        self._thread = threading.Thread(target=self._run, name="world", daemon=True)
+        self.get_logger().info(f"scene '{self.scene.source}': {len(self.scene.panes)} panes, "
+                               f"{len(self.scene.impactors)} impactors, {len(self.scene.static)} static bodies")
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop = True
+        self._wake.set()
+        if self._thread.is_alive():
+            self._thread.join(30)
+        self.world.close()
+
+    # -- callbacks (executor thread) ----------------------------------------------------------------
+    def _on_shards(self, msg: ShardArray) -> None:
+        with self._lock:
+            known = msg.contact_id in self._waiting
+            if known:
+                self._arrived[msg.contact_id] = msg
+        if known:
+            self._wake.set()
+        else:
+            self.get_logger().warning(f"ignored shards for unknown contact {msg.contact_id} (pane '{msg.pane_id}')")
+
+    def _on_reset(self, _req, res):
+        self._reset_requested = True
+        res.success, res.message = True, "scene reset to its start"
+        return res
+
+    def _on_pause(self, _req, res):
+        self._paused = True
+        res.success, res.message = True, f"paused at {self.world.time:.4f} s"
+        return res
+
+    def _on_resume(self, _req, res):
+        self._paused = False
+        res.success, res.message = True, "resumed"
+        return res
+
+    def event(self, kind: str, **fields) -> None:
+        self.events_pub.publish(String(data=json.dumps({"event": kind, "time": round(self.world.time, 6), **fields})))
+
+    # -- the world thread ---------------------------------------------------------------------------
+    def _run(self) -> None:
+        try:
+            self._loop()
+        except Exception as exc:  # report, do not die silently
+            self.get_logger().error(f"world thread stopped: {type(exc).__name__}: {exc}")
+            self.event("error", reason=str(exc))
+            self.done.set()
+
+    def _loop(self) -> None:
+        world = self.world
+        pose_every = max(1, round(self.scene.world.physics_rate / self.get_parameter("pose_rate").value))
+        marker_rate = self.get_parameter("marker_rate").value
+        marker_every = max(1, round(self.scene.world.physics_rate / marker_rate)) if marker_rate > 0 else 0
+        real_time = self.get_parameter("real_time").value
+        wall_start = time.monotonic()
+        self.event("start", scene=self.scene.source, duration=self.scene.world.duration)
+        while not self._stop:
+            if self._reset_requested:
+                self._reset_requested = False
+                with self._lock:
+                    self._waiting.clear()
+                    self._arrived.clear()
+                world.reset()
+                self._markers.clear()
+                self._shard_sets.clear()
+                self.done.clear()
+                wall_start = time.monotonic()
+                self.event("reset")
+                self._publish_poses()
+            if self._paused or self.done.is_set():
+                time.sleep(0.01)
+                continue
+            for contact in world.step():
+                self._on_contact(contact, real_time)
+            if real_time:
+                self._swap_arrivals()
+                ahead = world.time - (time.monotonic() - wall_start)
+                if ahead > 0:
+                    time.sleep(ahead)
+            self.clock_pub.publish(Clock(clock=stamp(world.time)))
+            if world.steps % pose_every == 0:
+                self._publish_poses()
+            if marker_every and world.steps % marker_every == 0:
+                self._publish_markers()
+            if world.time >= self.scene.world.duration - 1e-12:
+                self._publish_poses()
+                self.event("done", steps=world.steps, shards=int(len(world.shard_poses()[0])))
+                self.done.set()
+
+    def _publish_poses(self) -> None:
+        ids, index, poses = self.world.shard_poses()
+        imp_ids, imp_poses = self.world.impactor_poses()
+        self.poses_pub.publish(poses_to_msg(self.world.time, ids, index, poses, imp_ids, imp_poses))
+
+    def _publish_markers(self) -> None:
+        if self.markers_pub.get_subscription_count() == 0 or not self._shard_sets:
+            return
+        for cid, shards in self._shard_sets.items():
+            if cid not in self._markers:
+                self._markers[cid] = shard_markers(shards)
+        ids, index, poses = self.world.shard_poses()
+        out = MarkerArray()
+        for cid, i, pose in zip(ids.tolist(), index.tolist(), poses):
+            m = self._markers[cid][i]
+            m.header.stamp = stamp(self.world.time)
+            m.pose.position.x, m.pose.position.y, m.pose.position.z = map(float, pose[:3])
+            m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w = map(float, pose[3:])
+            out.markers.append(m)
+        self.markers_pub.publish(out)
+
+    def _on_contact(self, contact, real_time: bool) -> None:
+        world = self.world
+        speed = float(abs(np.dot(contact.velocity, contact.normal)))
+        if not world.breaks(contact):
+            world.bounce(contact)
+            self.event("bounce", pane=contact.pane.id, impactor=contact.impactor.id, speed=speed)
+            return
+        contact_id = self._session + contact.index + 1
+        seed = self.scene.world.seed * 1_000_003 + contact.index + 1
+        msg = contact_to_msg(contact, contact_id, seed)
+        with self._lock:
+            self._waiting[contact_id] = contact
+        timeout = self.get_parameter("swap_timeout").value
+        deadline = time.monotonic() + timeout
+        while self.contacts_pub.get_subscription_count() == 0 and time.monotonic() < deadline and not self._stop:
+            time.sleep(0.01)                          # a (re)started fracture node must be discovered first
+        self.contacts_pub.publish(msg)
+        self.get_logger().info(f"contact {contact_id}: '{contact.impactor.id}' on '{contact.pane.id}' at "
+                               f"{contact.time:.4f} s, {speed:.2f} m/s")
+        self.event("contact", contact_id=contact_id, pane=contact.pane.id, impactor=contact.impactor.id,
+                   contact_time=contact.time, speed=speed, point_world=contact.point_world.tolist())
+        if real_time:
+            world.hold(contact)
+            contact.deadline = deadline
+            contact.message = msg
+            contact.resend = time.monotonic() + RESEND_INTERVAL
+            return
+        resend = time.monotonic() + RESEND_INTERVAL
+        while not self._stop:
+            with self._lock:
+                arrived = self._arrived.pop(contact_id, None)
+            if arrived is not None or time.monotonic() >= deadline:
+                break
+            if time.monotonic() >= resend:          # a fracture node that matched late (or restarted) missed it
+                self.contacts_pub.publish(msg)
+                resend = time.monotonic() + RESEND_INTERVAL
+            self._wake.wait(0.05)
+            self._wake.clear()
+        self._finish(contact_id, contact, arrived, timeout)
+
+    def _swap_arrivals(self) -> None:
+        with self._lock:
+            items = list(self._waiting.items())
+        for contact_id, contact in items:
+            with self._lock:
+                arrived = self._arrived.pop(contact_id, None)
+            if arrived is not None or time.monotonic() >= contact.deadline:
+                self._finish(contact_id, contact, arrived, self.get_parameter("swap_timeout").value)
+            elif time.monotonic() >= contact.resend:
+                self.contacts_pub.publish(contact.message)
+                contact.resend = time.monotonic() + RESEND_INTERVAL
+
+    def _finish(self, contact_id: int, contact, arrived, timeout: float) -> None:
+        with self._lock:
+            self._waiting.pop(contact_id, None)
+        if arrived is None:
+            self.get_logger().warning(f"contact {contact_id}: no shards within {timeout:g} s "
+                                      f"(is glass_fracture_node running?); pane '{contact.pane.id}' stays whole")
+            self.world.bounce(contact)
+            self.event("timeout", contact_id=contact_id, pane=contact.pane.id, timeout=timeout)
+            return
+        if not arrived.success:
+            self.get_logger().warning(f"contact {contact_id}: fracture failed ({arrived.reason}); pane stays whole")
+            self.world.bounce(contact)
+            self.event("fracture_failed", contact_id=contact_id, reason=arrived.reason)
+            return
+        shards = shard_set_from_msg(arrived)
+        report = self.world.swap(contact, shards)
+        self._shard_sets[contact_id] = shards
+        p = arrived.parameters
+        self.get_logger().info(f"contact {contact_id}: swapped '{contact.pane.id}' for {report.shards} shards "
+                               f"({report.held} held by the frame); momentum error {100 * report.momentum_error:.3g} %")
+        self.event("swap", contact_id=contact_id, pane=contact.pane.id, shards=report.shards, held=report.held,
+                   speed=float(p.impact_speed), speed_hat=float(p.speed_hat), kinetic_energy=float(p.kinetic_energy),
+                   radials=int(p.radials.value), concentrics=int(p.concentrics.value),
+                   momentum_brought=report.transfer.brought.tolist(), momentum_given=report.measured_given.tolist(),
+                   momentum_kept=report.measured_kept.tolist(), momentum_error=report.momentum_error,
+                   impactor_velocity_after=report.transfer.impactor_velocity.tolist())
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    try:
+        node = SimNode()
+    except (SceneError, FractureError) as exc:
+        print(f"glass_sim_node: {exc}", flush=True)
+        rclpy.try_shutdown()
+        raise SystemExit(2)
+    executor = MultiThreadedExecutor(num_threads=2)
+    executor.add_node(node)
+    node.start()
+    exit_when_done = node.get_parameter("exit_when_done").value
+    try:
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+            if exit_when_done and node.done.is_set():
+                for _ in range(20):                   # let the last messages go out
+                    executor.spin_once(timeout_sec=0.05)
+                break
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.stop()
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,378 @@
+"""Scene files (``config/scenes/*.yaml``): schema, defaults and validation. Pure; no pybullet.
+
+Schema (SI units; poses are ``{position: [x, y, z], rpy: [roll, pitch, yaw]}`` or
+``{position: ..., quaternion: [x, y, z, w]}`` in the world frame, Z up):
+
+world:      gravity [3] m/s^2, physics_rate Hz, substeps, solver_iterations, ground bool,
+            ground_height m, duration s (sim time to run), seed (pattern seeds derive from it)
+panes:      - id, size [w, h] m | outline [[x, y], ...] m (+ holes [[[x, y], ...], ...]),
+              thickness m, material (preset name | mapping with every material field),
+              pose, framed bool
+impactors:  - id, shape sphere|box|mesh, mass kg, radius m (sphere) | size [x, y, z] m (box) |
+              mesh {vertices [[x, y, z], ...]} (convex hull, m), and either pose + velocity [3] m/s
+              or keyframes [{time s, position [3] m}, ...] (kinematic, then dynamic)
+static:     - id, shape box|mesh, size [x, y, z] m | mesh {...}, pose, friction
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import pathlib
+from typing import Any
+
+import numpy as np
+import yaml
+
+MATERIAL_FIELDS = ("density", "youngs_modulus", "poisson_ratio", "fracture_energy", "strength",
+                   "surface_compression", "friction", "restitution")
+
+
+class SceneError(ValueError):
+    """A scene file problem: names the key, the value and what is accepted."""
+
+
+@dataclasses.dataclass
+class Pose:
+    position: np.ndarray               # (3,) m
+    quaternion: np.ndarray             # (4,) x, y, z, w
+
+    def matrix(self) -> np.ndarray:
+        x, y, z, w = self.quaternion
+        return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+@dataclasses.dataclass
+class WorldSpec:
+    gravity: np.ndarray = dataclasses.field(default_factory=lambda: np.array([0.0, 0.0, -9.81]))
+    physics_rate: float = 240.0        # Hz
+    substeps: int = 1
+    solver_iterations: int = 50
+    ground: bool = True
+    ground_height: float = 0.0         # m
+    duration: float = 3.0              # s of sim time
+    seed: int = 1
+
+
+@dataclasses.dataclass
+class PaneSpec:
+    id: str
+    outline: np.ndarray                # (N, 2) m, pane frame
+    holes: list[np.ndarray]
+    thickness: float                   # m
+    material: str | dict               # preset name or custom values
+    pose: Pose
+    framed: bool
+
+
+@dataclasses.dataclass
+class ImpactorSpec:
+    id: str
+    shape: str                         # sphere | box | mesh
+    mass: float                        # kg
+    radius: float                      # m, bounding-sphere radius (sphere radius for spheres)
+    size: np.ndarray | None            # (3,) m for boxes
+    vertices: np.ndarray | None        # (k, 3) m for meshes
+    pose: Pose
+    velocity: np.ndarray               # (3,) m/s
+    keyframes: list[tuple[float, np.ndarray]]
+
+
+@dataclasses.dataclass
+class StaticSpec:
+    id: str
+    shape: str
+    size: np.ndarray | None
+    vertices: np.ndarray | None
+    pose: Pose
+    friction: float
+
+
+@dataclasses.dataclass
+class Scene:
+    world: WorldSpec
+    panes: list[PaneSpec]
+    impactors: list[ImpactorSpec]
+    static: list[StaticSpec]
+    source: str = "<scene>"
+
+
+# -- small checkers ------------------------------------------------------------------------------
+def _fail(where: str, key: str, value: Any, accepted: str):
+    raise SceneError(f"{where}: key '{key}' = {value!r} (accepted: {accepted})")
+
+
+def _mapping(where: str, data: Any, key: str) -> dict:
+    if not isinstance(data, dict):
+        _fail(where, key, data, "a mapping")
+    return data
+
+
+def _require(where: str, data: dict, key: str, accepted: str):
+    if key not in data:
+        raise SceneError(f"{where}: missing key '{key}' (accepted: {accepted})")
+    return data[key]
+
+
+def _number(where, key, value, low=-math.inf, high=math.inf, low_open=False, unit="") -> float:
+    accepted = f"a number in {'(' if low_open else '['}{low:g}, {high:g}] {unit}".rstrip()
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        _fail(where, key, value, accepted)
+    v = float(value)
+    if not math.isfinite(v) or v > high or v < low or (low_open and v == low):
+        _fail(where, key, value, accepted)
+    return v
+
+
+def _integer(where, key, value, low, high) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        _fail(where, key, value, f"an integer in [{low}, {high}]")
+    return int(value)
+
+
+def _bool(where, key, value) -> bool:
+    if not isinstance(value, bool):
+        _fail(where, key, value, "true or false")
+    return value
+
+
+def _vector(where, key, value, n, unit="") -> np.ndarray:
+    if (not isinstance(value, (list, tuple)) or len(value) != n
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)):
+        _fail(where, key, value, f"a list of {n} finite numbers {unit}".rstrip())
+    return np.array(value, float)
+
+
+def _points(where, key, value, dim) -> np.ndarray:
+    if not isinstance(value, list) or len(value) < 3:
+        _fail(where, key, value, f"a list of at least 3 [{', '.join('xyz'[:dim])}] points (m)")
+    return np.array([_vector(where, f"{key}[{i}]", p, dim, "(m)") for i, p in enumerate(value)])
+
+
+def _text(where, key, value) -> str:
+    if not isinstance(value, str) or not value:
+        _fail(where, key, value, "a non-empty string")
+    return value
+
+
+def quaternion_from_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """x, y, z, w of the fixed-axis roll-pitch-yaw rotation (REP 103)."""
+    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+    return np.array([sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
+                     cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy])
+
+
+def _pose(where, data) -> Pose:
+    data = _mapping(where, data, "pose")
+    unknown = set(data) - {"position", "rpy", "quaternion"}
+    if unknown:
+        _fail(where, sorted(unknown)[0], data[sorted(unknown)[0]], "position, rpy or quaternion")
+    position = _vector(where, "position", data.get("position", [0, 0, 0]), 3, "(m)")
+    if "rpy" in data and "quaternion" in data:
+        _fail(where, "quaternion", data["quaternion"], "either rpy or quaternion, not both")
+    if "quaternion" in data:
+        q = _vector(where, "quaternion", data["quaternion"], 4)
+        if np.linalg.norm(q) < 1e-9:
+            _fail(where, "quaternion", data["quaternion"], "a non-zero quaternion [x, y, z, w]")
+        q = q / np.linalg.norm(q)
+    else:
+        q = quaternion_from_rpy(*_vector(where, "rpy", data.get("rpy", [0, 0, 0]), 3, "(rad)"))
+    return Pose(position, q)
+
+
+def _check_keys(where, data, allowed):
+    for key in data:
+        if key not in allowed:
+            _fail(where, key, data[key], "one of " + ", ".join(sorted(allowed)))
+
+
+# -- sections ------------------------------------------------------------------------------------
+def _world(data) -> WorldSpec:
+    where = "world"
+    data = _mapping(where, data or {}, "world")
+    _check_keys(where, data, {"gravity", "physics_rate", "substeps", "solver_iterations", "ground",
+                              "ground_height", "duration", "seed"})
+    w = WorldSpec()
+    if "gravity" in data:
+        w.gravity = _vector(where, "gravity", data["gravity"], 3, "(m/s^2)")
+    if "physics_rate" in data:
+        w.physics_rate = _number(where, "physics_rate", data["physics_rate"], 10, 100000, unit="Hz")
+    if "substeps" in data:
+        w.substeps = _integer(where, "substeps", data["substeps"], 1, 100)
+    if "solver_iterations" in data:
+        w.solver_iterations = _integer(where, "solver_iterations", data["solver_iterations"], 1, 10000)
+    if "ground" in data:
+        w.ground = _bool(where, "ground", data["ground"])
+    if "ground_height" in data:
+        w.ground_height = _number(where, "ground_height", data["ground_height"], -1e4, 1e4, unit="m")
+    if "duration" in data:
+        w.duration = _number(where, "duration", data["duration"], 0, 1e6, low_open=True, unit="s")
+    if "seed" in data:
+        w.seed = _integer(where, "seed", data["seed"], 0, 2**63 - 1)
+    return w
+
+
+def _material(where, value):
+    if isinstance(value, str) and value:
+        return value
+    if isinstance(value, dict):
+        for field in MATERIAL_FIELDS:
+            _number(where, f"material.{field}", _require(where, value, field, "every material field: "
+                                                         + ", ".join(MATERIAL_FIELDS)), unit="(SI)")
+        return dict(value)
+    _fail(where, "material", value, "a preset name or a mapping of " + ", ".join(MATERIAL_FIELDS))
+
+
+def _pane(i, data) -> PaneSpec:
+    where = f"panes[{i}]"
+    data = _mapping(where, data, where)
+    _check_keys(where, data, {"id", "size", "outline", "holes", "thickness", "material", "pose", "framed"})
+    pane_id = _text(where, "id", _require(where, data, "id", "a non-empty string"))
+    if "size" in data and "outline" in data:
+        _fail(where, "outline", data["outline"], "either size or outline, not both")
+    if "outline" in data:
+        outline = _points(where, "outline", data["outline"], 2)
+    else:
+        w, h = _vector(where, "size", _require(where, data, "size", "[width, height] in m, or outline"), 2, "(m)")
+        if w <= 0 or h <= 0:
+            _fail(where, "size", data["size"], "[width, height] > 0 (m)")
+        outline = np.array([[-w / 2, -h / 2], [w / 2, -h / 2], [w / 2, h / 2], [-w / 2, h / 2]])
+    holes = [_points(where, f"holes[{k}]", hole, 2) for k, hole in enumerate(data.get("holes", []) or [])]
+    thickness = _number(where, "thickness", _require(where, data, "thickness", "a number in (0, 1] m"),
+                        0, 1, low_open=True, unit="m")
+    material = _material(where, _require(where, data, "material", "a preset name or custom values"))
+    framed = _bool(where, "framed", data.get("framed", True))
+    return PaneSpec(pane_id, outline, holes, thickness, material, _pose(f"{where}.pose", data.get("pose", {})), framed)
+
+
+def _impactor(i, data) -> ImpactorSpec:
+    where = f"impactors[{i}]"
+    data = _mapping(where, data, where)
+    _check_keys(where, data, {"id", "shape", "mass", "radius", "size", "mesh", "pose", "velocity", "keyframes"})
+    imp_id = _text(where, "id", _require(where, data, "id", "a non-empty string"))
+    shape = _require(where, data, "shape", "sphere, box or mesh")
+    if shape not in ("sphere", "box", "mesh"):
+        _fail(where, "shape", shape, "sphere, box or mesh")
+    mass = _number(where, "mass", _require(where, data, "mass", "a number > 0 kg"), 0, 1e6, low_open=True, unit="kg")
+    size = vertices = None
+    if shape == "sphere":
+        radius = _number(where, "radius", _require(where, data, "radius", "a number > 0 m"), 0, 100, low_open=True, unit="m")
+    elif shape == "box":
+        size = _vector(where, "size", _require(where, data, "size", "[x, y, z] > 0 m"), 3, "(m)")
+        if np.any(size <= 0):
+            _fail(where, "size", data["size"], "[x, y, z] > 0 (m)")
+        radius = float(np.linalg.norm(size) / 2)
+    else:
+        mesh = _mapping(where, _require(where, data, "mesh", "{vertices: [[x, y, z], ...]}"), "mesh")
+        vertices = _points(where, "mesh.vertices", _require(where, mesh, "vertices", "a list of [x, y, z] points"), 3)
+        radius = float(np.linalg.norm(vertices, axis=1).max())
+    keyframes = []
+    if "keyframes" in data:
+        if "velocity" in data:
+            _fail(where, "velocity", data["velocity"], "either velocity or keyframes, not both")
+        raw = data["keyframes"]
+        if not isinstance(raw, list) or len(raw) < 2:
+            _fail(where, "keyframes", raw, "a list of at least 2 {time, position} keys")
+        last = -math.inf
+        for k, key in enumerate(raw):
+            kw = f"{where}.keyframes[{k}]"
+            key = _mapping(kw, key, "keyframe")
+            t = _number(kw, "time", _require(kw, key, "time", "a number >= 0 s"), 0, 1e6, unit="s")
+            if t <= last:
+                _fail(kw, "time", t, f"a time after the previous key ({last:g} s)")
+            last = t
+            keyframes.append((t, _vector(kw, "position", _require(kw, key, "position", "[x, y, z] m"), 3, "(m)")))
+        pose = Pose(keyframes[0][1].copy(), _pose(f"{where}.pose", data.get("pose", {})).quaternion)
+        velocity = np.zeros(3)
+    else:
+        pose = _pose(f"{where}.pose", _require(where, data, "pose", "{position: [x, y, z]} or keyframes"))
+        velocity = _vector(where, "velocity", data.get("velocity", [0, 0, 0]), 3, "(m/s)")
+    return ImpactorSpec(imp_id, shape, mass, radius, size, vertices, pose, velocity, keyframes)
+
+
+def _static(i, data) -> StaticSpec:
+    where = f"static[{i}]"
+    data = _mapping(where, data, where)
+    _check_keys(where, data, {"id", "shape", "size", "mesh", "pose", "friction"})
+    sid = _text(where, "id", _require(where, data, "id", "a non-empty string"))
+    shape = data.get("shape", "box")
+    size = vertices = None
+    if shape == "box":
+        size = _vector(where, "size", _require(where, data, "size", "[x, y, z] > 0 m"), 3, "(m)")
+        if np.any(size <= 0):
+            _fail(where, "size", data["size"], "[x, y, z] > 0 (m)")
+    elif shape == "mesh":
+        mesh = _mapping(where, _require(where, data, "mesh", "{vertices: ...}"), "mesh")
+        vertices = _points(where, "mesh.vertices", _require(where, mesh, "vertices", "[x, y, z] points"), 3)
+    else:
+        _fail(where, "shape", shape, "box or mesh")
+    friction = _number(where, "friction", data.get("friction", 0.8), 0, 10)
+    return StaticSpec(sid, shape, size, vertices, _pose(f"{where}.pose", data.get("pose", {})), friction)
+
+
+def _list(data, key) -> list:
+    value = data.get(key, []) or []
+    if not isinstance(value, list):
+        _fail("scene", key, value, "a list")
+    return value
+
+
+def parse_scene(data: Any, source: str = "<scene>", materials=None) -> Scene:
+    """Validate a loaded scene mapping; ``materials`` (names) checks preset names up front."""
+    if not isinstance(data, dict):
+        raise SceneError(f"{source}: the file must hold a mapping with world, panes, impactors, static")
+    _check_keys(source, data, {"world", "panes", "impactors", "static"})
+    try:
+        scene = Scene(_world(data.get("world")), [_pane(i, p) for i, p in enumerate(_list(data, "panes"))],
+                      [_impactor(i, p) for i, p in enumerate(_list(data, "impactors"))],
+                      [_static(i, p) for i, p in enumerate(_list(data, "static"))], source)
+    except SceneError as exc:
+        raise SceneError(f"{source}: {exc}") from None
+    if not scene.panes:
+        raise SceneError(f"{source}: missing key 'panes' (accepted: a list of at least one pane)")
+    ids = [p.id for p in scene.panes] + [m.id for m in scene.impactors] + [s.id for s in scene.static]
+    dupes = sorted({i for i in ids if ids.count(i) > 1})
+    if dupes:
+        raise SceneError(f"{source}: key 'id' = {dupes[0]!r} is used twice (accepted: unique ids)")
+    if materials is not None:
+        for i, pane in enumerate(scene.panes):
+            if isinstance(pane.material, str) and pane.material not in materials:
+                raise SceneError(f"{source}: panes[{i}]: key 'material' = {pane.material!r} "
+                                 f"(accepted: {', '.join(sorted(materials))}, or custom values)")
+    _check_overlaps(scene)
+    return scene
+
+
+def _check_overlaps(scene: Scene) -> None:
+    """No impactor may start inside a pane (it would never make a first contact)."""
+    import shapely   # local: keeps the schema importable without GEOS for docs tools
+
+    for pane in scene.panes:
+        polygon = shapely.Polygon(pane.outline, pane.holes)
+        if not polygon.is_valid:
+            raise SceneError(f"{scene.source}: pane '{pane.id}': key 'outline' is not a simple polygon "
+                             f"({shapely.is_valid_reason(polygon)})")
+        rot = pane.pose.matrix()
+        for imp in scene.impactors:
+            local = rot.T @ (imp.pose.position - pane.pose.position)
+            inside_slab = abs(local[2]) < pane.thickness / 2 + imp.radius
+            near = polygon.distance(shapely.Point(local[:2])) < imp.radius
+            if inside_slab and near:
+                raise SceneError(f"{scene.source}: impactors '{imp.id}': key 'pose.position' = "
+                                 f"{imp.pose.position.tolist()} starts inside pane '{pane.id}' "
+                                 f"(accepted: at least radius {imp.radius:g} m clear of the pane)")
+
+
+def load_scene(path, materials=None) -> Scene:
+    path = pathlib.Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise SceneError(f"{path}: cannot read ({exc.strerror})") from None
+    except yaml.YAMLError as exc:
+        raise SceneError(f"{path}: not valid YAML ({exc})") from None
+    return parse_scene(data, path.name, materials)

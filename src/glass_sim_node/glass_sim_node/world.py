@@ -1,0 +1,435 @@
+"""The pybullet world (DIRECT mode): panes, impactors, static bodies, contact detection, the swap.
+
+The only module of the package that imports pybullet. SI units, world frame Z up.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pybullet
+import shapely
+
+from .momentum import Transfer, distribute, matrix_to_quaternion, principal_frame, quaternions_to_matrices
+from .scene import ImpactorSpec, PaneSpec, Scene
+
+EDGE = 2
+#: Collision margin of shard hulls (m). Bullet's default (0.04 m) is several times a pane's thickness.
+SHARD_MARGIN = 5e-4
+#: Shard hulls shrink by this much towards their centroid (m) so that neighbours start apart.
+SHARD_GAP = 2.5e-4
+#: Shard collision hulls drop outline points closer than this to the hull's simplified edge (m).
+HULL_TOLERANCE = 1e-3
+
+
+@dataclasses.dataclass
+class Contact:
+    """A first contact between an impactor and an intact pane."""
+
+    time: float                   # s, sim time
+    pane: PaneSpec
+    impactor: ImpactorSpec
+    point_world: np.ndarray       # (3,) m
+    point_pane: np.ndarray        # (3,) m, pane frame
+    normal: np.ndarray            # (3,) unit, world, from the pane towards the impactor
+    velocity: np.ndarray          # (3,) m/s, impactor relative to the pane, world frame
+    index: int                    # 0, 1, ... in the order contacts happened
+
+
+@dataclasses.dataclass
+class ShardSet:
+    """Shards of one contact as the fracture node sent them (pane frame)."""
+
+    contact_id: int
+    meshes: list[tuple[np.ndarray, np.ndarray, np.ndarray]]   # (vertices, triangles, face kinds)
+    mass: np.ndarray              # (n,) kg
+    centroid: np.ndarray          # (n, 3) m
+    inertia: np.ndarray           # (n, 3, 3) kg m^2
+    force_falloff: float          # m, decay length of the impulse (0 = touched only)
+
+
+@dataclasses.dataclass
+class SwapReport:
+    contact_id: int
+    shards: int
+    held: int
+    transfer: Transfer
+    measured_given: np.ndarray    # (3,) kg m/s, read back from the bodies
+    measured_kept: np.ndarray
+
+    @property
+    def momentum_error(self) -> float:
+        """|given + kept - brought| / |brought|, measured on the bodies."""
+        brought = self.transfer.brought
+        return float(np.linalg.norm(self.measured_given + self.measured_kept - brought) / np.linalg.norm(brought))
+
+
+@dataclasses.dataclass
+class _Impactor:
+    spec: ImpactorSpec
+    body: int
+    frozen: tuple[np.ndarray, np.ndarray] | None = None   # held at a pending contact (position, velocity)
+
+
+@dataclasses.dataclass
+class _Pane:
+    spec: PaneSpec
+    body: int | None
+    polygon: shapely.Polygon
+    rotation: np.ndarray
+    intact: bool = True
+    pending: bool = False
+
+
+@dataclasses.dataclass
+class _ShardBodies:
+    contact_id: int
+    bodies: list[int]
+    axes: np.ndarray              # (n, 3, 3) principal axes in the pane frame
+    centroid: np.ndarray          # (n, 3) pane frame
+    pane_rotation: np.ndarray
+    pane_position: np.ndarray
+    constraints: list[int]
+    hulls: list[np.ndarray]       # collision hull vertices of each body, body frame (m)
+
+
+def hull_of(vertices: np.ndarray, tolerance: float) -> np.ndarray:
+    """Vertices of a shard's convex hull for Bullet: its outline's 2-D hull, simplified, at both faces (m)."""
+    v = np.asarray(vertices, np.float64)
+    ring = shapely.simplify(shapely.MultiPoint(v[:, :2]).convex_hull, tolerance)
+    xy = np.asarray(ring.exterior.coords)[:-1] if ring.geom_type == "Polygon" else v[:, :2]
+    z0, z1 = v[:, 2].min(), v[:, 2].max()
+    return np.vstack([np.column_stack([xy, np.full(len(xy), z0)]), np.column_stack([xy, np.full(len(xy), z1)])])
+
+
+class World:
+    """A scene in pybullet. ``step()`` advances one physics step and returns new contacts."""
+
+    def __init__(self, scene: Scene, materials: dict[str, dict], breaking_speed: float = 0.0,
+                 hold_release_speed: float = 2.0, hold_force: float = 50.0):
+        self.scene = scene
+        self.materials = materials
+        self.breaking_speed = breaking_speed          # m/s normal speed below which the pane holds
+        self.hold_release_speed = hold_release_speed  # m/s: edge shards given more than this leave the frame
+        self.hold_force = hold_force                  # N per kg of shard weight the frame can hold
+        self.client = pybullet.connect(pybullet.DIRECT)
+        self.build()
+
+    # -- building ---------------------------------------------------------------------------------
+    def build(self) -> None:
+        p, c = pybullet, self.client
+        p.resetSimulation(physicsClientId=c)
+        w = self.scene.world
+        self.dt = 1.0 / w.physics_rate
+        p.setPhysicsEngineParameter(fixedTimeStep=self.dt, numSubSteps=w.substeps, numSolverIterations=w.solver_iterations,
+                                    deterministicOverlappingPairs=1, physicsClientId=c)
+        p.setGravity(*w.gravity, physicsClientId=c)
+        self.time = 0.0
+        self.steps = 0
+        self.contacts_made = 0
+        self.static_bodies = []
+        if w.ground:
+            plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=c)
+            body = p.createMultiBody(0, plane, basePosition=[0, 0, w.ground_height], physicsClientId=c)
+            p.changeDynamics(body, -1, lateralFriction=0.8, restitution=0.1, physicsClientId=c)
+            self.static_bodies.append(body)
+        for s in self.scene.static:
+            if s.shape == "box":
+                shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=(s.size / 2).tolist(), physicsClientId=c)
+            else:
+                shape = p.createCollisionShape(p.GEOM_MESH, vertices=s.vertices.tolist(), physicsClientId=c)
+            body = p.createMultiBody(0, shape, basePosition=s.pose.position.tolist(),
+                                     baseOrientation=s.pose.quaternion.tolist(), physicsClientId=c)
+            p.changeDynamics(body, -1, lateralFriction=s.friction, physicsClientId=c)
+            self.static_bodies.append(body)
+        self.panes = [self._add_pane(spec) for spec in self.scene.panes]
+        self.impactors = [self._add_impactor(spec) for spec in self.scene.impactors]
+        for imp in self.impactors:
+            for pane in self.panes:       # contacts with intact panes are found analytically, not by Bullet
+                p.setCollisionFilterPair(imp.body, pane.body, -1, -1, 0, physicsClientId=c)
+        self.shard_sets: list[_ShardBodies] = []
+
+    def _add_pane(self, spec: PaneSpec) -> _Pane:
+        p, c = pybullet, self.client
+        polygon = shapely.Polygon(spec.outline, spec.holes)
+        verts = []
+        for z in (-spec.thickness / 2, spec.thickness / 2):
+            verts += [[x, y, z] for x, y in spec.outline]
+        shape = p.createCollisionShape(p.GEOM_MESH, vertices=verts, physicsClientId=c)
+        body = p.createMultiBody(0, shape, basePosition=spec.pose.position.tolist(),
+                                 baseOrientation=spec.pose.quaternion.tolist(), physicsClientId=c)
+        return _Pane(spec, body, polygon, spec.pose.matrix())
+
+    def _add_impactor(self, spec: ImpactorSpec) -> _Impactor:
+        p, c = pybullet, self.client
+        if spec.shape == "sphere":
+            shape = p.createCollisionShape(p.GEOM_SPHERE, radius=spec.radius, physicsClientId=c)
+        elif spec.shape == "box":
+            shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=(spec.size / 2).tolist(), physicsClientId=c)
+        else:
+            shape = p.createCollisionShape(p.GEOM_MESH, vertices=spec.vertices.tolist(), physicsClientId=c)
+        body = p.createMultiBody(spec.mass, shape, basePosition=spec.pose.position.tolist(),
+                                 baseOrientation=spec.pose.quaternion.tolist(), physicsClientId=c)
+        p.changeDynamics(body, -1, linearDamping=0.0, angularDamping=0.0, restitution=0.5, physicsClientId=c)
+        velocity = spec.velocity if not spec.keyframes else self._key_velocity(spec, 0.0)
+        p.resetBaseVelocity(body, velocity.tolist(), [0, 0, 0], physicsClientId=c)
+        if spec.keyframes:
+            p.resetBasePositionAndOrientation(body, self._key_position(spec, 0.0).tolist(), spec.pose.quaternion.tolist(),
+                                              physicsClientId=c)
+        return _Impactor(spec, body)
+
+    # -- keyframes (the thesis's kinematic objects) -----------------------------------------------------
+    @staticmethod
+    def _key_position(spec: ImpactorSpec, t: float) -> np.ndarray:
+        times = np.array([k[0] for k in spec.keyframes])
+        points = np.array([k[1] for k in spec.keyframes])
+        return np.array([np.interp(t, times, points[:, i]) for i in range(3)])
+
+    @staticmethod
+    def _key_velocity(spec: ImpactorSpec, t: float) -> np.ndarray:
+        times = [k[0] for k in spec.keyframes]
+        j = int(np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2))
+        (t0, p0), (t1, p1) = spec.keyframes[j], spec.keyframes[j + 1]
+        return (p1 - p0) / (t1 - t0)
+
+    def _keyed(self, imp: _Impactor, t: float) -> bool:
+        return bool(imp.spec.keyframes) and t < imp.spec.keyframes[-1][0]
+
+    # -- stepping ---------------------------------------------------------------------------------
+    def state(self, body: int) -> tuple[np.ndarray, np.ndarray]:
+        pos, _ = pybullet.getBasePositionAndOrientation(body, physicsClientId=self.client)
+        vel, _ = pybullet.getBaseVelocity(body, physicsClientId=self.client)
+        return np.array(pos), np.array(vel)
+
+    def step(self) -> list[Contact]:
+        """Advance one physics step (dt s); return the first contacts that happened during it."""
+        p, c = pybullet, self.client
+        t0 = self.time
+        before = []
+        for imp in self.impactors:
+            if imp.frozen is not None:
+                p.resetBasePositionAndOrientation(imp.body, imp.frozen[0].tolist(), [0, 0, 0, 1], physicsClientId=c)
+                p.resetBaseVelocity(imp.body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+            elif self._keyed(imp, t0):
+                pos = self._key_position(imp.spec, t0)
+                p.resetBasePositionAndOrientation(imp.body, pos.tolist(), imp.spec.pose.quaternion.tolist(), physicsClientId=c)
+                p.resetBaseVelocity(imp.body, self._key_velocity(imp.spec, t0).tolist(), [0, 0, 0], physicsClientId=c)
+            before.append(self.state(imp.body))
+        p.stepSimulation(physicsClientId=c)
+        self.steps += 1
+        self.time = self.steps * self.dt
+        contacts = []
+        for imp, (p0, v0) in zip(self.impactors, before):
+            if imp.frozen is not None:
+                p.resetBasePositionAndOrientation(imp.body, imp.frozen[0].tolist(), [0, 0, 0, 1], physicsClientId=c)
+                p.resetBaseVelocity(imp.body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+                continue
+            if self._keyed(imp, t0):
+                p1 = self._key_position(imp.spec, self.time)
+                v1 = self._key_velocity(imp.spec, t0)
+                p.resetBasePositionAndOrientation(imp.body, p1.tolist(), imp.spec.pose.quaternion.tolist(), physicsClientId=c)
+                p.resetBaseVelocity(imp.body, v1.tolist(), [0, 0, 0], physicsClientId=c)
+            else:
+                p1, v1 = self.state(imp.body)
+            hit = self._first_contact(imp, p0, v0, p1, v1, t0)
+            if hit is not None:
+                contacts.append(hit)
+        return contacts
+
+    def _first_contact(self, imp: _Impactor, p0, v0, p1, v1, t0) -> Contact | None:
+        """Swept test of the impactor's bounding sphere against each intact pane's slab during the step."""
+        best = None
+        for pane in self.panes:
+            if not pane.intact or pane.pending:
+                continue
+            rot, origin = pane.rotation, pane.spec.pose.position
+            a = rot.T @ (p0 - origin)
+            b = rot.T @ (p1 - origin)
+            half = pane.spec.thickness / 2 + imp.spec.radius
+            if abs(a[2]) < half:          # already inside the slab: beside the pane, not in front of it
+                continue
+            side = math.copysign(1.0, a[2])
+            if (b[2] - side * half) * side > 0:
+                continue                  # still in front at the end of the step
+            tau = (side * half - a[2]) / (b[2] - a[2])
+            local = a + tau * (b - a)
+            if not pane.polygon.covers(shapely.Point(local[0], local[1])):
+                continue
+            if best is not None and tau >= best[0]:
+                continue
+            velocity = v0 + tau * (v1 - v0)
+            surface = np.array([local[0], local[1], side * pane.spec.thickness / 2])
+            best = (tau, pane, surface, velocity, p0 + tau * (p1 - p0))
+        if best is None:
+            return None
+        tau, pane, surface, velocity, centre = best
+        # the impactor goes back to where it touched, with the speed it had there
+        pybullet.resetBasePositionAndOrientation(imp.body, centre.tolist(),
+                                                 pybullet.getBasePositionAndOrientation(imp.body, physicsClientId=self.client)[1],
+                                                 physicsClientId=self.client)
+        pybullet.resetBaseVelocity(imp.body, velocity.tolist(), [0, 0, 0], physicsClientId=self.client)
+        normal = pane.rotation @ np.array([0.0, 0.0, math.copysign(1.0, surface[2])])
+        contact = Contact(t0 + tau * self.dt, pane.spec, imp.spec, pane.rotation @ surface + pane.spec.pose.position,
+                          surface, normal, velocity, self.contacts_made)
+        self.contacts_made += 1
+        return contact
+
+    # -- outcomes of a contact ----------------------------------------------------------------------
+    def breaks(self, contact: Contact) -> bool:
+        """Whether the contact is hard enough to break the pane (normal speed >= breaking_speed)."""
+        return abs(float(np.dot(contact.velocity, contact.normal))) >= self.breaking_speed
+
+    def _pane(self, spec: PaneSpec) -> _Pane:
+        return next(p for p in self.panes if p.spec is spec)
+
+    def _imp(self, spec: ImpactorSpec) -> _Impactor:
+        return next(i for i in self.impactors if i.spec is spec)
+
+    def hold(self, contact: Contact) -> None:
+        """Real-time mode: freeze the impactor at the contact until the shards arrive."""
+        imp = self._imp(contact.impactor)
+        pos, _ = self.state(imp.body)
+        imp.frozen = (pos, contact.velocity.copy())
+        self._pane(contact.pane).pending = True
+
+    def release(self, contact: Contact) -> None:
+        imp = self._imp(contact.impactor)
+        if imp.frozen is not None:
+            pos, vel = imp.frozen
+            imp.frozen = None
+            pybullet.resetBasePositionAndOrientation(imp.body, pos.tolist(), [0, 0, 0, 1], physicsClientId=self.client)
+            pybullet.resetBaseVelocity(imp.body, vel.tolist(), [0, 0, 0], physicsClientId=self.client)
+        self._pane(contact.pane).pending = False
+
+    def bounce(self, contact: Contact) -> None:
+        """The pane holds: reflect the impactor's normal velocity with the material's restitution."""
+        self.release(contact)
+        imp = self._imp(contact.impactor)
+        restitution = self._material(contact.pane).get("restitution", 0.3)
+        v = contact.velocity
+        vn = float(np.dot(v, contact.normal))
+        new = v - (1.0 + restitution) * vn * contact.normal
+        pybullet.resetBaseVelocity(imp.body, new.tolist(), [0, 0, 0], physicsClientId=self.client)
+
+    def _material(self, spec: PaneSpec) -> dict:
+        return spec.material if isinstance(spec.material, dict) else self.materials.get(spec.material, {})
+
+    def swap(self, contact: Contact, shards: ShardSet) -> SwapReport:
+        """Replace the struck pane by its shards and share the impactor's momentum with them."""
+        p, c = pybullet, self.client
+        self.release(contact)
+        pane = self._pane(contact.pane)
+        imp = self._imp(contact.impactor)
+        p.removeBody(pane.body, physicsClientId=c)
+        pane.body, pane.intact = None, False
+        material = self._material(pane.spec)
+        rot, origin = pane.rotation, pane.spec.pose.position
+        n = len(shards.meshes)
+        axes = np.empty((n, 3, 3))
+        bodies = []
+        # who is touched: shards whose outline comes within the impactor radius of the impact
+        impact = shapely.Point(contact.point_pane[0], contact.point_pane[1])
+        counts = [len(m[0]) for m in shards.meshes]
+        xy = np.concatenate([m[0][:, :2] for m in shards.meshes]).astype(np.float64)
+        hulls = shapely.convex_hull(shapely.multipoints(xy, indices=np.repeat(np.arange(n), counts)))
+        touched = shapely.dwithin(hulls, impact, contact.impactor.radius)
+        distances = np.linalg.norm(shards.centroid[:, :2] - contact.point_pane[:2], axis=1)
+        transfer = distribute(contact.impactor.mass, contact.velocity, contact.normal, shards.mass, distances,
+                              touched, shards.force_falloff)
+        held = 0
+        constraints = []
+        hull_vertices = []
+        for i, (vertices, _tri, kinds) in enumerate(shards.meshes):
+            moments, frame = principal_frame(shards.inertia[i])
+            axes[i] = frame
+            local = (hull_of(vertices, HULL_TOLERANCE) - shards.centroid[i]) @ frame
+            radius = np.linalg.norm(local, axis=1, keepdims=True)
+            local = local * np.maximum(0.5, 1.0 - SHARD_GAP / np.maximum(radius, 1e-9))
+            hull_vertices.append(local)
+            shape = p.createCollisionShape(p.GEOM_MESH, vertices=local.tolist(), physicsClientId=c)
+            world_rot = rot @ frame
+            position = origin + rot @ shards.centroid[i]
+            body = p.createMultiBody(float(shards.mass[i]), shape, basePosition=position.tolist(),
+                                     baseOrientation=matrix_to_quaternion(world_rot).tolist(), physicsClientId=c)
+            p.changeDynamics(body, -1, localInertiaDiagonal=moments.tolist(), collisionMargin=SHARD_MARGIN,
+                             lateralFriction=material.get("friction", 0.9), restitution=material.get("restitution", 0.3),
+                             activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING, physicsClientId=c)
+            velocity = transfer.shard_velocities[i]
+            p.resetBaseVelocity(body, velocity.tolist(), [0, 0, 0], physicsClientId=c)
+            if (pane.spec.framed and np.any(kinds == EDGE) and np.linalg.norm(velocity) < self.hold_release_speed):
+                cid = p.createConstraint(body, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], position.tolist(),
+                                         childFrameOrientation=matrix_to_quaternion(world_rot).tolist(),
+                                         physicsClientId=c)
+                p.changeConstraint(cid, maxForce=self.hold_force * 9.81 * float(shards.mass[i]), physicsClientId=c)
+                constraints.append(cid)
+                held += 1
+            bodies.append(body)
+        p.resetBaseVelocity(imp.body, transfer.impactor_velocity.tolist(), [0, 0, 0], physicsClientId=c)
+        self.shard_sets.append(_ShardBodies(shards.contact_id, bodies, axes, shards.centroid.copy(), rot.copy(),
+                                            origin.copy(), constraints, hull_vertices))
+        measured_given = sum((shards.mass[i] * self.state(b)[1] for i, b in enumerate(bodies)), np.zeros(3))
+        measured_kept = contact.impactor.mass * self.state(imp.body)[1]
+        return SwapReport(shards.contact_id, n, held, transfer, measured_given, measured_kept)
+
+    # -- reading ----------------------------------------------------------------------------------
+    def shard_poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(contact ids (n,), shard index (n,), poses (n, 7)): each pose maps pane-frame mesh vertices to the world."""
+        ids, index, poses = [], [], []
+        for s in self.shard_sets:
+            if not s.bodies:
+                continue
+            states = [pybullet.getBasePositionAndOrientation(b, physicsClientId=self.client) for b in s.bodies]
+            pos = np.array([st[0] for st in states])
+            quat = np.array([st[1] for st in states])
+            body_rot = quaternions_to_matrices(quat)
+            # v_world = R_B A^T (v_pane - c) + p_B  ->  rotation R_B A^T, translation p_B - R_B A^T c
+            rotation = body_rot @ np.transpose(s.axes, (0, 2, 1))
+            translation = pos - np.einsum("nij,nj->ni", rotation, s.centroid)
+            q = np.array([matrix_to_quaternion(r) for r in rotation])
+            poses.append(np.hstack([translation, q]))
+            ids.append(np.full(len(s.bodies), s.contact_id, np.uint64))
+            index.append(np.arange(len(s.bodies), dtype=np.uint32))
+        if not poses:
+            return np.zeros(0, np.uint64), np.zeros(0, np.uint32), np.zeros((0, 7))
+        return np.concatenate(ids), np.concatenate(index), np.vstack(poses)
+
+    def shard_velocities(self) -> np.ndarray:
+        out = [self.state(b)[1] for s in self.shard_sets for b in s.bodies]
+        return np.array(out) if out else np.zeros((0, 3))
+
+    def shard_centres(self) -> np.ndarray:
+        out = [self.state(b)[0] for s in self.shard_sets for b in s.bodies]
+        return np.array(out) if out else np.zeros((0, 3))
+
+    def lowest_shard_point(self) -> float:
+        """m: the lowest vertex of any shard's collision hull (world z)."""
+        low = math.inf
+        for s in self.shard_sets:
+            for b, hull in zip(s.bodies, s.hulls):
+                pos, quat = pybullet.getBasePositionAndOrientation(b, physicsClientId=self.client)
+                rot = quaternions_to_matrices(np.array([quat]))[0]
+                low = min(low, float((hull @ rot.T)[:, 2].min() + pos[2]))
+        return low
+
+    def impactor_poses(self) -> tuple[list[str], np.ndarray]:
+        ids, poses = [], []
+        for imp in self.impactors:
+            pos, quat = pybullet.getBasePositionAndOrientation(imp.body, physicsClientId=self.client)
+            ids.append(imp.spec.id)
+            poses.append(list(pos) + list(quat))
+        return ids, np.array(poses) if poses else np.zeros((0, 7))
+
+    def impactor_state(self, impactor_id: str) -> tuple[np.ndarray, np.ndarray]:
+        imp = next(i for i in self.impactors if i.spec.id == impactor_id)
+        return self.state(imp.body)
+
+    def reset(self) -> None:
+        """Back to the scene's start (the thesis's undo)."""
+        self.build()
+
+    def close(self) -> None:
+        if self.client is not None and pybullet.isConnected(self.client):
+            pybullet.disconnect(self.client)
+        self.client = None
