@@ -93,6 +93,10 @@ class SimNode(Node):
         self._session = random.getrandbits(31) << 20   # contact ids differ between runs; pattern seeds do not
         self._markers: dict[int, list] = {}             # built on first demand: RViz may never look
         self._shard_sets: dict[int, object] = {}
+        self._pose_every = max(1, round(self.scene.world.physics_rate / self.get_parameter("pose_rate").value))
+        marker_rate = self.get_parameter("marker_rate").value
+        self._marker_every = max(1, round(self.scene.world.physics_rate / marker_rate)) if marker_rate > 0 else 0
+        self._wall_start = time.monotonic()
         self._thread = threading.Thread(target=self._run, name="world", daemon=True)
         self.get_logger().info(f"scene '{self.scene.source}': {len(self.scene.panes)} panes, "
                                f"{len(self.scene.impactors)} impactors, {len(self.scene.static)} static bodies")
@@ -134,6 +138,7 @@ class SimNode(Node):
         return res
 
     def event(self, kind: str, **fields) -> None:
+        """Publish one JSON event on ``sim_events`` (sim time in s)."""
         self.events_pub.publish(String(data=json.dumps({"event": kind, "time": round(self.world.time, 6), **fields})))
 
     # -- the world thread ---------------------------------------------------------------------------
@@ -146,12 +151,8 @@ class SimNode(Node):
             self.done.set()
 
     def _loop(self) -> None:
-        world = self.world
-        pose_every = max(1, round(self.scene.world.physics_rate / self.get_parameter("pose_rate").value))
-        marker_rate = self.get_parameter("marker_rate").value
-        marker_every = max(1, round(self.scene.world.physics_rate / marker_rate)) if marker_rate > 0 else 0
         real_time = self.get_parameter("real_time").value
-        wall_start = time.monotonic()
+        self._wall_start = time.monotonic()
         self.event("start", scene=self.scene.source, duration=self.scene.world.duration)
         while not self._stop:
             if self._reset_requested:
@@ -159,32 +160,38 @@ class SimNode(Node):
                 with self._lock:
                     self._waiting.clear()
                     self._arrived.clear()
-                world.reset()
+                self.world.reset()
                 self._markers.clear()
                 self._shard_sets.clear()
                 self.done.clear()
-                wall_start = time.monotonic()
+                self._wall_start = time.monotonic()
                 self.event("reset")
                 self._publish_poses()
             if self._paused or self.done.is_set():
                 time.sleep(0.01)
+                self._wall_start = time.monotonic() - self.world.time
                 continue
-            for contact in world.step():
-                self._on_contact(contact, real_time)
-            if real_time:
-                self._swap_arrivals()
-                ahead = world.time - (time.monotonic() - wall_start)
-                if ahead > 0:
-                    time.sleep(ahead)
-            self.clock_pub.publish(Clock(clock=stamp(world.time)))
-            if world.steps % pose_every == 0:
+            self.tick(real_time)
+            if self.world.time >= self.scene.world.duration - 1e-12:
                 self._publish_poses()
-            if marker_every and world.steps % marker_every == 0:
-                self._publish_markers()
-            if world.time >= self.scene.world.duration - 1e-12:
-                self._publish_poses()
-                self.event("done", steps=world.steps, shards=int(len(world.shard_poses()[0])))
+                self.event("done", steps=self.world.steps, shards=int(len(self.world.shard_poses()[0])))
                 self.done.set()
+
+    def tick(self, real_time: bool = False) -> None:
+        """One physics step and everything the node does with it: contacts, swaps, /clock, poses, markers."""
+        world = self.world
+        for contact in world.step():
+            self._on_contact(contact, real_time)
+        if real_time:
+            self._swap_arrivals()
+            ahead = world.time - (time.monotonic() - self._wall_start)
+            if ahead > 0:
+                time.sleep(ahead)
+        self.clock_pub.publish(Clock(clock=stamp(world.time)))
+        if world.steps % self._pose_every == 0:
+            self._publish_poses()
+        if self._marker_every and world.steps % self._marker_every == 0:
+            self._publish_markers()
 
     def _publish_poses(self) -> None:
         ids, index, poses = self.world.shard_poses()
@@ -219,6 +226,7 @@ class SimNode(Node):
         msg = contact_to_msg(contact, contact_id, seed)
         with self._lock:
             self._waiting[contact_id] = contact
+        contact.published = time.monotonic()
         timeout = self.get_parameter("swap_timeout").value
         deadline = time.monotonic() + timeout
         while self.contacts_pub.get_subscription_count() == 0 and time.monotonic() < deadline and not self._stop:
@@ -275,6 +283,7 @@ class SimNode(Node):
             return
         shards = shard_set_from_msg(arrived)
         report = self.world.swap(contact, shards)
+        latency = time.monotonic() - contact.published
         self._shard_sets[contact_id] = shards
         p = arrived.parameters
         self.get_logger().info(f"contact {contact_id}: swapped '{contact.pane.id}' for {report.shards} shards "
@@ -284,7 +293,7 @@ class SimNode(Node):
                    radials=int(p.radials.value), concentrics=int(p.concentrics.value),
                    momentum_brought=report.transfer.brought.tolist(), momentum_given=report.measured_given.tolist(),
                    momentum_kept=report.measured_kept.tolist(), momentum_error=report.momentum_error,
-                   impactor_velocity_after=report.transfer.impactor_velocity.tolist())
+                   impactor_velocity_after=report.transfer.impactor_velocity.tolist(), latency=latency)
 
 
 def main(args=None) -> None:

@@ -7,21 +7,24 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
+import tempfile
 
 import numpy as np
 import pybullet
 import shapely
 
+from .convex import shard_collision_pieces, write_obj
 from .momentum import Transfer, distribute, matrix_to_quaternion, principal_frame, quaternions_to_matrices
 from .scene import ImpactorSpec, PaneSpec, Scene
 
 EDGE = 2
 #: Collision margin of shard hulls (m). Bullet's default (0.04 m) is several times a pane's thickness.
-SHARD_MARGIN = 5e-4
-#: Shard hulls shrink by this much towards their centroid (m) so that neighbours start apart.
-SHARD_GAP = 2.5e-4
-#: Shard collision hulls drop outline points closer than this to the hull's simplified edge (m).
-HULL_TOLERANCE = 1e-3
+SHARD_MARGIN = 1e-4
+#: A shard slower than these for SLEEP_AFTER s is put to sleep (m/s, rad/s, s); checked every SLEEP_CHECK steps.
+SLEEP_LINEAR, SLEEP_ANGULAR, SLEEP_AFTER, SLEEP_CHECK = 0.01, 0.1, 0.5, 12
+#: m/s: pybullet clamps body speeds to 100 m/s unless told otherwise; bullets and debris go faster.
+MAX_SPEED = 1.0e4
 
 
 @dataclasses.dataclass
@@ -36,6 +39,11 @@ class Contact:
     normal: np.ndarray            # (3,) unit, world, from the pane towards the impactor
     velocity: np.ndarray          # (3,) m/s, impactor relative to the pane, world frame
     index: int                    # 0, 1, ... in the order contacts happened
+    # bookkeeping of whoever handles the contact (wall-clock s; the message sent for it)
+    published: float = 0.0
+    deadline: float = 0.0
+    resend: float = 0.0
+    message: object = None
 
 
 @dataclasses.dataclass
@@ -93,15 +101,7 @@ class _ShardBodies:
     pane_position: np.ndarray
     constraints: list[int]
     hulls: list[np.ndarray]       # collision hull vertices of each body, body frame (m)
-
-
-def hull_of(vertices: np.ndarray, tolerance: float) -> np.ndarray:
-    """Vertices of a shard's convex hull for Bullet: its outline's 2-D hull, simplified, at both faces (m)."""
-    v = np.asarray(vertices, np.float64)
-    ring = shapely.simplify(shapely.MultiPoint(v[:, :2]).convex_hull, tolerance)
-    xy = np.asarray(ring.exterior.coords)[:-1] if ring.geom_type == "Polygon" else v[:, :2]
-    z0, z1 = v[:, 2].min(), v[:, 2].max()
-    return np.vstack([np.column_stack([xy, np.full(len(xy), z0)]), np.column_stack([xy, np.full(len(xy), z1)])])
+    calm: np.ndarray = None       # s each body has been slow
 
 
 class World:
@@ -115,6 +115,8 @@ class World:
         self.hold_release_speed = hold_release_speed  # m/s: edge shards given more than this leave the frame
         self.hold_force = hold_force                  # N per kg of shard weight the frame can hold
         self.client = pybullet.connect(pybullet.DIRECT)
+        self._meshes = tempfile.TemporaryDirectory(prefix="glass_shards_")
+        self._mesh_count = 0
         self.build()
 
     # -- building ---------------------------------------------------------------------------------
@@ -172,7 +174,8 @@ class World:
             shape = p.createCollisionShape(p.GEOM_MESH, vertices=spec.vertices.tolist(), physicsClientId=c)
         body = p.createMultiBody(spec.mass, shape, basePosition=spec.pose.position.tolist(),
                                  baseOrientation=spec.pose.quaternion.tolist(), physicsClientId=c)
-        p.changeDynamics(body, -1, linearDamping=0.0, angularDamping=0.0, restitution=0.5, physicsClientId=c)
+        p.changeDynamics(body, -1, linearDamping=0.0, angularDamping=0.0, restitution=0.5,
+                         maxJointVelocity=MAX_SPEED, physicsClientId=c)
         velocity = spec.velocity if not spec.keyframes else self._key_velocity(spec, 0.0)
         p.resetBaseVelocity(body, velocity.tolist(), [0, 0, 0], physicsClientId=c)
         if spec.keyframes:
@@ -220,6 +223,8 @@ class World:
         p.stepSimulation(physicsClientId=c)
         self.steps += 1
         self.time = self.steps * self.dt
+        if self.steps % SLEEP_CHECK == 0:
+            self._sleep_calm_shards()
         contacts = []
         for imp, (p0, v0) in zip(self.impactors, before):
             if imp.frozen is not None:
@@ -237,6 +242,21 @@ class World:
             if hit is not None:
                 contacts.append(hit)
         return contacts
+
+    def _sleep_calm_shards(self) -> None:
+        """Bullet keeps a whole pile awake while any shard in it jitters; calm shards are sent to sleep."""
+        p, c = pybullet, self.client
+        for s in self.shard_sets:
+            if not s.bodies:
+                continue
+            v = [p.getBaseVelocity(b, physicsClientId=c) for b in s.bodies]
+            lin = np.linalg.norm(np.array([a for a, _ in v]), axis=1)
+            ang = np.linalg.norm(np.array([w for _, w in v]), axis=1)
+            slow = (lin < SLEEP_LINEAR) & (ang < SLEEP_ANGULAR) & (lin > 0)
+            s.calm = np.where(slow, s.calm + SLEEP_CHECK * self.dt, 0.0)
+            for i in np.nonzero(s.calm >= SLEEP_AFTER)[0]:
+                p.changeDynamics(s.bodies[i], -1, activationState=p.ACTIVATION_STATE_SLEEP, physicsClientId=c)
+                s.calm[i] = 0.0
 
     def _first_contact(self, imp: _Impactor, p0, v0, p1, v1, t0) -> Contact | None:
         """Swept test of the impactor's bounding sphere against each intact pane's slab during the step."""
@@ -344,16 +364,14 @@ class World:
         for i, (vertices, _tri, kinds) in enumerate(shards.meshes):
             moments, frame = principal_frame(shards.inertia[i])
             axes[i] = frame
-            local = (hull_of(vertices, HULL_TOLERANCE) - shards.centroid[i]) @ frame
-            radius = np.linalg.norm(local, axis=1, keepdims=True)
-            local = local * np.maximum(0.5, 1.0 - SHARD_GAP / np.maximum(radius, 1e-9))
-            hull_vertices.append(local)
-            shape = p.createCollisionShape(p.GEOM_MESH, vertices=local.tolist(), physicsClientId=c)
+            shape, hull = self._collision_shape(vertices, _tri, kinds, shards.centroid[i], frame)
+            hull_vertices.append(hull)
             world_rot = rot @ frame
             position = origin + rot @ shards.centroid[i]
             body = p.createMultiBody(float(shards.mass[i]), shape, basePosition=position.tolist(),
                                      baseOrientation=matrix_to_quaternion(world_rot).tolist(), physicsClientId=c)
             p.changeDynamics(body, -1, localInertiaDiagonal=moments.tolist(), collisionMargin=SHARD_MARGIN,
+                             maxJointVelocity=MAX_SPEED,
                              lateralFriction=material.get("friction", 0.9), restitution=material.get("restitution", 0.3),
                              activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING, physicsClientId=c)
             velocity = transfer.shard_velocities[i]
@@ -368,10 +386,24 @@ class World:
             bodies.append(body)
         p.resetBaseVelocity(imp.body, transfer.impactor_velocity.tolist(), [0, 0, 0], physicsClientId=c)
         self.shard_sets.append(_ShardBodies(shards.contact_id, bodies, axes, shards.centroid.copy(), rot.copy(),
-                                            origin.copy(), constraints, hull_vertices))
+                                            origin.copy(), constraints, hull_vertices, np.zeros(n)))
         measured_given = sum((shards.mass[i] * self.state(b)[1] for i, b in enumerate(bodies)), np.zeros(3))
         measured_kept = contact.impactor.mass * self.state(imp.body)[1]
         return SwapReport(shards.contact_id, n, held, transfer, measured_given, measured_kept)
+
+    def _collision_shape(self, vertices, triangles, kinds, centroid, frame) -> tuple[int, np.ndarray]:
+        """A compound of convex pieces for one shard, in its body frame; also its vertices (m)."""
+        z0, z1 = float(vertices[:, 2].min()) + SHARD_MARGIN, float(vertices[:, 2].max()) - SHARD_MARGIN
+        pieces = []
+        for piece in shard_collision_pieces(vertices, triangles, kinds):
+            solid = np.vstack([np.column_stack([piece, np.full(len(piece), z)]) for z in (z0, z1)])
+            pieces.append((solid - centroid) @ frame)
+        self._mesh_count += 1
+        path = os.path.join(self._meshes.name, f"shard{self._mesh_count}.obj")   # unique: pybullet caches by name
+        write_obj(path, pieces)
+        shape = pybullet.createCollisionShape(pybullet.GEOM_MESH, fileName=path, physicsClientId=self.client)
+        os.unlink(path)
+        return shape, np.vstack(pieces)
 
     # -- reading ----------------------------------------------------------------------------------
     def shard_poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -433,3 +465,4 @@ class World:
         if self.client is not None and pybullet.isConnected(self.client):
             pybullet.disconnect(self.client)
         self.client = None
+        self._meshes.cleanup()

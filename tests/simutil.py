@@ -1,0 +1,66 @@
+"""Helpers for simulation tests: scenes as dicts, shards from the real fracture core."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+
+from glass_fracture_node.core import Contact, Pane, load_materials, run
+from glass_sim_node.scene import parse_scene
+from glass_sim_node.world import ShardSet, World
+
+from conftest import ROOT
+
+LIBRARY = load_materials(ROOT / "config" / "materials.yaml")
+MATERIALS = {name: {f: getattr(m, f) for f in ("friction", "restitution", "density")} for name, m in LIBRARY.items()}
+
+BASE = {
+    "world": {"gravity": [0, 0, -9.81], "physics_rate": 240, "solver_iterations": 30, "ground": True,
+              "ground_height": 0.0, "duration": 1.0, "seed": 3},
+    "panes": [{"id": "window", "size": [0.6, 0.6], "thickness": 0.004, "material": "annealed_soda_lime",
+               "pose": {"position": [0, 0, 1.0], "rpy": [1.5707963267948966, 0, 0]}, "framed": False}],
+    "impactors": [{"id": "ball", "shape": "sphere", "radius": 0.03, "mass": 0.15,
+                   "pose": {"position": [0.02, -1.0, 1.01]}, "velocity": [0, 10, 0]}],
+    "static": [],
+}
+
+
+def scene_dict(**changes) -> dict:
+    data = copy.deepcopy(BASE)
+    for dotted, value in changes.items():
+        target = data
+        keys = dotted.split(".")
+        for key in keys[:-1]:
+            target = target[int(key)] if isinstance(target, list) else target[key]
+        last = keys[-1]
+        if isinstance(target, list):
+            target[int(last)] = value
+        else:
+            target[last] = value
+    return data
+
+
+def make_world(data=None, **kw) -> World:
+    return World(parse_scene(data or scene_dict(), "test", MATERIALS), MATERIALS, **kw)
+
+
+def shards_for(contact, overrides=None, falloff=0.02) -> ShardSet:
+    """Real shards for a world contact, from the fracture core (what the node would send)."""
+    spec = contact.pane
+    rot = spec.pose.matrix()
+    core = Contact(Pane(spec.outline, spec.holes, spec.thickness, LIBRARY[spec.material], spec.framed),
+                   contact.point_pane[:2], rot.T @ contact.velocity, contact.impactor.mass, contact.impactor.radius,
+                   seed=11)
+    result = run(core, {"radials": 8, "concentrics": 2, **(overrides or {})})
+    s = result.shards
+    meshes = [(s.mesh(i)[0], s.mesh(i)[1].astype(np.int64), s.kinds(i)) for i in range(len(s))]
+    return ShardSet(1, meshes, s.mass, s.centroid, s.inertia, falloff)
+
+
+def run_until_contact(world: World, limit: float = 5.0):
+    while world.time < limit:
+        contacts = world.step()
+        if contacts:
+            return contacts[0]
+    raise AssertionError("no contact")
