@@ -90,5 +90,15 @@ def quaternions_to_matrices(q: np.ndarray) -> np.ndarray:
     return out
 
 
+def quaternion_products(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton products a * b of (n, 4) x, y, z, w quaternions."""
+    ax, ay, az, aw = a.T
+    bx, by, bz, bw = b.T
+    return np.stack([aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw,
+                     aw * bw - ax * bx - ay * by - az * bz], axis=1)
+
+
 def matrices_to_quaternions(m: np.ndarray) -> np.ndarray:
     return np.array([matrix_to_quaternion(r) for r in m]) if len(m) else np.zeros((0, 4))

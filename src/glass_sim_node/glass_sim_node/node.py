@@ -35,6 +35,8 @@ from .world import World
 
 SHARDS_QOS = QoSProfile(depth=4, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+#: Lockstep runs far faster than real time: a recorder must not lose ticks while it is busy.
+CLOCK_QOS = QoSProfile(depth=2000, reliability=ReliabilityPolicy.RELIABLE)
 #: s between re-sends of a contact whose shards have not come back (the fracture node answers repeats from a cache)
 RESEND_INTERVAL = 1.0
 
@@ -75,7 +77,7 @@ class SimNode(Node):
                            hold_release_speed=self.get_parameter("hold_release_speed").value)
         self.contacts_pub = self.create_publisher(ContactEvent, "contacts", RELIABLE)
         self.poses_pub = self.create_publisher(ShardPoses, "shard_poses", RELIABLE)
-        self.clock_pub = self.create_publisher(Clock, "/clock", 10)
+        self.clock_pub = self.create_publisher(Clock, "/clock", CLOCK_QOS)
         self.markers_pub = self.create_publisher(MarkerArray, "shard_markers", 1)
         self.events_pub = self.create_publisher(String, "sim_events", RELIABLE)
         self.create_subscription(ShardArray, "shards", self._on_shards, SHARDS_QOS)
@@ -312,7 +314,7 @@ def main(args=None) -> None:
         while rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
             if exit_when_done and node.done.is_set():
-                for _ in range(20):                   # let the last messages go out
+                for _ in range(40):                   # let the last messages go out
                     executor.spin_once(timeout_sec=0.05)
                 break
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -15,7 +15,8 @@ import pybullet
 import shapely
 
 from .convex import shard_collision_pieces, write_obj
-from .momentum import Transfer, distribute, matrix_to_quaternion, principal_frame, quaternions_to_matrices
+from .momentum import (Transfer, distribute, matrix_to_quaternion, principal_frame, quaternion_products,
+                       quaternions_to_matrices)
 from .scene import ImpactorSpec, PaneSpec, Scene
 
 EDGE = 2
@@ -102,6 +103,7 @@ class _ShardBodies:
     constraints: list[int]
     hulls: list[np.ndarray]       # collision hull vertices of each body, body frame (m)
     calm: np.ndarray = None       # s each body has been slow
+    axes_conjugate: np.ndarray = None   # (n, 4) conjugate quaternions of ``axes``
 
 
 class World:
@@ -386,7 +388,8 @@ class World:
             bodies.append(body)
         p.resetBaseVelocity(imp.body, transfer.impactor_velocity.tolist(), [0, 0, 0], physicsClientId=c)
         self.shard_sets.append(_ShardBodies(shards.contact_id, bodies, axes, shards.centroid.copy(), rot.copy(),
-                                            origin.copy(), constraints, hull_vertices, np.zeros(n)))
+                                            origin.copy(), constraints, hull_vertices, np.zeros(n),
+                                            np.array([matrix_to_quaternion(a) for a in axes]) * [-1, -1, -1, 1]))
         measured_given = sum((shards.mass[i] * self.state(b)[1] for i, b in enumerate(bodies)), np.zeros(3))
         measured_kept = contact.impactor.mass * self.state(imp.body)[1]
         return SwapReport(shards.contact_id, n, held, transfer, measured_given, measured_kept)
@@ -415,11 +418,10 @@ class World:
             states = [pybullet.getBasePositionAndOrientation(b, physicsClientId=self.client) for b in s.bodies]
             pos = np.array([st[0] for st in states])
             quat = np.array([st[1] for st in states])
-            body_rot = quaternions_to_matrices(quat)
-            # v_world = R_B A^T (v_pane - c) + p_B  ->  rotation R_B A^T, translation p_B - R_B A^T c
-            rotation = body_rot @ np.transpose(s.axes, (0, 2, 1))
+            # v_world = R_B A^T (v_pane - c) + p_B  ->  rotation q_B * conj(q_A), translation p_B - R c
+            q = quaternion_products(quat, s.axes_conjugate)
+            rotation = quaternions_to_matrices(q)
             translation = pos - np.einsum("nij,nj->ni", rotation, s.centroid)
-            q = np.array([matrix_to_quaternion(r) for r in rotation])
             poses.append(np.hstack([translation, q]))
             ids.append(np.full(len(s.bodies), s.contact_id, np.uint64))
             index.append(np.arange(len(s.bodies), dtype=np.uint32))

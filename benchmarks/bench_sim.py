@@ -1,0 +1,178 @@
+"""Simulation benchmark, for the reference patterns (20 x 10, 50 x 25, 100 x 50) on the demo window.
+
+1. In one process and one run: per-step wall time of bare pybullet stepping the shards
+   (``stepSimulation``) against the node's own step (``SimNode.tick``: swept contacts, sleep checks,
+   /clock, shard_poses at 60 Hz), alternating step by step over the same falling shards; the ratio is
+   the node's overhead (target <= 1.10), and dt / step time the real-time factor.
+2. Both nodes as processes, the sim in real-time mode: the shard_poses rate a subscriber in this
+   process actually receives, and the latency from the contact to the shards in the world.
+
+    make benchmark        (or: python benchmarks/bench_sim.py)
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pathlib
+import statistics
+import sys
+import tempfile
+import time
+
+import numpy as np
+import pybullet
+import rclpy
+import yaml
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from glass_fracture_msgs_py.msg import ShardPoses
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
+
+from glass_fracture_node.core import Contact, Pane, load_materials, run
+from glass_fracture_node.launching import ros2_run, stop
+from glass_sim_node.node import SimNode
+from glass_sim_node.world import ShardSet
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+PATTERNS = [(20, 10), (50, 25), (100, 50)]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from bench_fracture import machine  # noqa: E402
+
+
+def shards_for(contact, library, radials, concentrics) -> ShardSet:
+    spec = contact.pane
+    rot = spec.pose.matrix()
+    core = Contact(Pane(spec.outline, spec.holes, spec.thickness, library[spec.material], spec.framed),
+                   contact.point_pane[:2], rot.T @ contact.velocity, contact.impactor.mass, contact.impactor.radius, seed=7)
+    result = run(core, {"radials": radials, "concentrics": concentrics})
+    s = result.shards
+    meshes = [(s.mesh(i)[0], s.mesh(i)[1].astype(np.int64), s.kinds(i)) for i in range(len(s))]
+    return ShardSet(1, meshes, s.mass, s.centroid, s.inertia, result.parameters["force_falloff"])
+
+
+def overhead(radials: int, concentrics: int, sim_seconds: float):
+    library = load_materials()
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=int(os.environ.get("ROS_DOMAIN_ID", "57")))
+    node = SimNode(context=context, parameter_overrides=[
+        Parameter("scene", value=str(ROOT / "config" / "scenes" / "demo.yaml")),
+        Parameter("marker_rate", value=0.0)])
+    world = node.world
+    try:
+        while True:
+            contacts = world.step()
+            if contacts:
+                break
+        contact = contacts[0]
+        t = time.perf_counter()
+        report = world.swap(contact, shards_for(contact, library, radials, concentrics))
+        swap_s = time.perf_counter() - t
+        bare, tick = [], []
+
+        def bare_step():
+            t = time.perf_counter()
+            pybullet.stepSimulation(physicsClientId=world.client)
+            bare.append(time.perf_counter() - t)
+            world.steps += 1                         # keep the world's clock in step with Bullet's
+            world.time = world.steps * world.dt
+
+        def node_step():
+            t = time.perf_counter()
+            node.tick()
+            tick.append(time.perf_counter() - t)
+
+        # ABBA order, one step at a time: the pile grows dearer to step as it falls, and neither side
+        # may always go first
+        for k in range(int(sim_seconds / world.dt) // 2):
+            for step in ((bare_step, node_step) if k % 2 == 0 else (node_step, bare_step)):
+                step()
+        return report.shards, statistics.median(bare), statistics.median(tick), swap_s, world.dt
+    finally:
+        node.world.close()
+        node.destroy_node()
+        context.try_shutdown()
+
+
+def delivered(radials: int, concentrics: int, domain: int, tmp: pathlib.Path, seconds: float = 3.0):
+    params = tmp / f"fracture_{radials}.yaml"
+    params.write_text(f"fracture_node:\n  ros__parameters:\n    radials: {radials}\n    concentrics: {concentrics}\n")
+    scene = yaml.safe_load((ROOT / "config" / "scenes" / "demo.yaml").read_text())
+    scene["world"]["duration"] = 1000.0
+    scene_path = tmp / "scene.yaml"
+    scene_path.write_text(yaml.safe_dump(scene))
+    fracture = ros2_run("glass_fracture_node", "fracture_node", "--ros-args", "--params-file", str(params),
+                        domain_id=domain, log_path=tmp / "fracture.log")
+    sim = ros2_run("glass_sim_node", "sim_node", "--ros-args", "-p", f"scene:={scene_path}", "-p", "real_time:=true",
+                   "-p", "start_paused:=true", "-p", "marker_rate:=0.0", "-p", "swap_timeout:=60.0",
+                   domain_id=domain, log_path=tmp / "sim.log")
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain)
+    node = rclpy.create_node("bench_listener", context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    arrivals: list[float] = []
+    events: list[dict] = []
+    node.create_subscription(ShardPoses, "/shard_poses", lambda m: arrivals.append(time.monotonic()), 100)
+    node.create_subscription(String, "/sim_events", lambda m: events.append(json.loads(m.data)), 100)
+    resume = node.create_client(Trigger, "/glass_sim_node/resume")
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and not (resume.service_is_ready() and node.count_subscribers("/contacts") >= 1
+                                                   and node.count_publishers("/shard_poses") >= 1):
+            executor.spin_once(timeout_sec=0.05)
+        future = resume.call_async(Trigger.Request())
+        executor.spin_until_future_complete(future, timeout_sec=30)
+        while time.monotonic() < deadline and not any(e["event"] == "swap" for e in events):
+            executor.spin_once(timeout_sec=0.05)
+        swap = next(e for e in events if e["event"] == "swap")
+        start = time.monotonic()
+        while time.monotonic() - start < seconds:
+            executor.spin_once(timeout_sec=0.01)
+        window = [a for a in arrivals if a >= start]
+        rate = len(window) / seconds
+        return rate, swap["latency"], swap["shards"]
+    finally:
+        node.destroy_node()
+        context.try_shutdown()
+        stop(sim)
+        stop(fracture)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--out", default="out/benchmark_sim.md")
+    args = parser.parse_args()
+    out = pathlib.Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    domain = int(os.environ.get("ROS_DOMAIN_ID", "57"))
+    print(f"[bench] machine: {machine()}", flush=True)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for radials, concentrics in PATTERNS:
+            seconds = {20: 2.0, 50: 1.0, 100: 0.4}[radials]
+            shards, bare, tick, swap_s, dt = overhead(radials, concentrics, seconds)
+            print(f"[bench] {radials} x {concentrics}: {shards} shards, bare {1000 * bare:.2f} ms/step, "
+                  f"node {1000 * tick:.2f} ms/step, ratio {tick / bare:.3f}, swap {1000 * swap_s:.0f} ms", flush=True)
+            rate, latency, _ = delivered(radials, concentrics, domain, pathlib.Path(tmp))
+            print(f"[bench] {radials} x {concentrics}: shard_poses delivered {rate:.1f} Hz (asked 60), "
+                  f"contact -> shards in the world {1000 * latency:.0f} ms", flush=True)
+            rows.append((radials, concentrics, shards, bare, tick, dt, rate, latency, swap_s))
+    lines = [f"Machine: {machine()}. Physics 240 Hz; the first 2 s / 1 s / 0.4 s after the break; "
+             "medians over single steps taken in ABBA order (bare, node, node, bare, ...).", "",
+             "| pattern | shards | bare pybullet ms/step | node ms/step | overhead ratio | real-time factor "
+             "| shard_poses delivered (asked 60 Hz) | contact -> shards in world ms |",
+             "|---|---|---|---|---|---|---|---|"]
+    for radials, concentrics, shards, bare, tick, dt, rate, latency, _ in rows:
+        lines.append(f"| {radials} x {concentrics} | {shards} | {1000 * bare:.2f} | {1000 * tick:.2f} | "
+                     f"{tick / bare:.3f} | {dt / tick:.2f} | {rate:.1f} Hz | {1000 * latency:.0f} |")
+    table = "\n".join(lines)
+    out.write_text(table + "\n")
+    print(table)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
