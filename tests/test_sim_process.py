@@ -133,7 +133,7 @@ def test_no_fracture_node_pane_stays_whole(rig):
 
 
 def two_pane_scene():
-    data = scene_dict(**{"world.duration": 4.0, "world.gravity": [0, 0, 0]})
+    data = scene_dict(**{"world.duration": 5.0, "world.gravity": [0, 0, 0]})
     second = dict(data["panes"][0], id="window2", pose={"position": [3.0, 0, 1.0], "rpy": [1.5707963267948966, 0, 0]})
     data["panes"].append(second)
     data["impactors"].append({"id": "ball2", "shape": "sphere", "radius": 0.03, "mass": 0.15,

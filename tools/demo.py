@@ -21,6 +21,7 @@ import rclpy
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
+from glass_fracture_node.convert import pattern_from_msg, shards_from_msg
 from glass_fracture_node.launching import ros2_run, stop
 from glass_fracture_node.node import SHARDS_QOS
 from glass_fracture_node.preview import render_png, render_svg
@@ -129,8 +130,8 @@ def summarise(bag: pathlib.Path, out: pathlib.Path) -> int:
     print()
     sheet = render_contact_sheet(bag, out / "demo_contact_sheet.png")
     say(f"wrote {sheet}")
-    cracks = _pattern(shards)
-    meshes = _meshes(shards)
+    cracks = pattern_from_msg(shards.pattern)      # duck-typed: rosbags messages carry the same fields
+    meshes = shards_from_msg(shards)["meshes"]
     outline = np.asarray(contact.pane.outline_xy, float).reshape(-1, 2)
     bounds = (*outline.min(axis=0), *outline.max(axis=0))
     title = f"{len(meshes)} shards - V = {p.impact_speed:.1f} m/s, V-hat = {p.speed_hat:.0f}"
@@ -138,23 +139,6 @@ def summarise(bag: pathlib.Path, out: pathlib.Path) -> int:
     render_png(out / "demo_pattern.png", meshes, cracks, bounds, title)
     say(f"wrote {out / 'demo_pattern.svg'} and {out / 'demo_pattern.png'}")
     return 0
-
-
-def _pattern(shards):
-    points = np.asarray(shards.pattern.points_xy, np.float32).reshape(-1, 2)
-    offsets = np.r_[np.asarray(shards.pattern.polyline_offsets, np.int64), len(points)]
-    families = np.asarray(shards.pattern.families, np.uint8)
-    return [(int(families[i]), points[offsets[i]: offsets[i + 1]]) for i in range(len(families))]
-
-
-def _meshes(shards):
-    vertices = np.asarray(shards.vertices, np.float32).reshape(-1, 3)
-    triangles = np.asarray(shards.triangles, np.uint32).reshape(-1, 3)
-    kinds = np.asarray(shards.face_kinds, np.uint8)
-    v_off = np.r_[np.asarray(shards.vertex_offsets, np.int64), len(vertices)]
-    t_off = np.r_[np.asarray(shards.triangle_offsets, np.int64), len(triangles)]
-    return [(vertices[v_off[i]: v_off[i + 1]], triangles[t_off[i]: t_off[i + 1]], kinds[t_off[i]: t_off[i + 1]])
-            for i in range(len(v_off) - 1)]
 
 
 if __name__ == "__main__":

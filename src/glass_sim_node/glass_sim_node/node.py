@@ -174,7 +174,9 @@ class SimNode(Node):
                 self._wall_start = time.monotonic() - self.world.time
                 continue
             self.tick(real_time)
-            if self.world.time >= self.scene.world.duration - 1e-12:
+            with self._lock:
+                pending = bool(self._waiting)
+            if self.world.time >= self.scene.world.duration - 1e-12 and not pending:   # done: nothing left waiting
                 self._publish_poses()
                 self.event("done", steps=self.world.steps, shards=int(len(self.world.shard_poses()[0])))
                 self.done.set()

@@ -79,7 +79,7 @@ class SwapReport:
 class _Impactor:
     spec: ImpactorSpec
     body: int
-    frozen: tuple[np.ndarray, np.ndarray] | None = None   # held at a pending contact (position, velocity)
+    frozen: tuple | None = None   # held at a pending contact: (position, velocity, orientation)
 
 
 @dataclasses.dataclass
@@ -215,7 +215,7 @@ class World:
         before = []
         for imp in self.impactors:
             if imp.frozen is not None:
-                p.resetBasePositionAndOrientation(imp.body, imp.frozen[0].tolist(), [0, 0, 0, 1], physicsClientId=c)
+                p.resetBasePositionAndOrientation(imp.body, imp.frozen[0].tolist(), imp.frozen[2], physicsClientId=c)
                 p.resetBaseVelocity(imp.body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
             elif self._keyed(imp, t0):
                 pos = self._key_position(imp.spec, t0)
@@ -230,7 +230,7 @@ class World:
         contacts = []
         for imp, (p0, v0) in zip(self.impactors, before):
             if imp.frozen is not None:
-                p.resetBasePositionAndOrientation(imp.body, imp.frozen[0].tolist(), [0, 0, 0, 1], physicsClientId=c)
+                p.resetBasePositionAndOrientation(imp.body, imp.frozen[0].tolist(), imp.frozen[2], physicsClientId=c)
                 p.resetBaseVelocity(imp.body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
                 continue
             if self._keyed(imp, t0):
@@ -312,16 +312,16 @@ class World:
     def hold(self, contact: Contact) -> None:
         """Real-time mode: freeze the impactor at the contact until the shards arrive."""
         imp = self._imp(contact.impactor)
-        pos, _ = self.state(imp.body)
-        imp.frozen = (pos, contact.velocity.copy())
+        pos, orientation = pybullet.getBasePositionAndOrientation(imp.body, physicsClientId=self.client)
+        imp.frozen = (np.array(pos), contact.velocity.copy(), orientation)
         self._pane(contact.pane).pending = True
 
     def release(self, contact: Contact) -> None:
         imp = self._imp(contact.impactor)
         if imp.frozen is not None:
-            pos, vel = imp.frozen
+            pos, vel, orientation = imp.frozen
             imp.frozen = None
-            pybullet.resetBasePositionAndOrientation(imp.body, pos.tolist(), [0, 0, 0, 1], physicsClientId=self.client)
+            pybullet.resetBasePositionAndOrientation(imp.body, pos.tolist(), orientation, physicsClientId=self.client)
             pybullet.resetBaseVelocity(imp.body, vel.tolist(), [0, 0, 0], physicsClientId=self.client)
         self._pane(contact.pane).pending = False
 
