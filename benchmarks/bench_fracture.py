@@ -98,8 +98,12 @@ def end_to_end(repeats: int, domain: int, log: pathlib.Path):
                 sent = time.perf_counter()
                 pub.publish(msg)
                 end = time.monotonic() + 60
+                resend = time.monotonic() + 5.0           # lost to a discovery race: ask again
                 while contact_id not in got and time.monotonic() < end:
                     rclpy.spin_once(node, timeout_sec=0.01)
+                    if time.monotonic() > resend:
+                        pub.publish(msg)
+                        resend = time.monotonic() + 5.0
                 if contact_id not in got:
                     raise RuntimeError(f"no ShardArray for contact {contact_id}")
                 if i:                                            # first one is a warm-up

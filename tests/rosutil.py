@@ -39,3 +39,14 @@ def call(executor, client, request, timeout: float = 30.0):
     if not spin_until(executor, future.done, timeout):
         raise TimeoutError(f"service {client.srv_name} did not answer in {timeout} s")
     return future.result()
+
+
+def publish_until(executor, publisher, msg, condition, timeout: float, every: float = 1.0) -> bool:
+    """Publish ``msg`` and again every ``every`` s until ``condition()`` holds: a reader that matched a
+    moment too late misses a volatile sample (the fracture node answers repeats from its cache)."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        publisher.publish(msg)
+        if spin_until(executor, condition, min(every, max(0.0, end - time.monotonic()))):
+            return True
+    return bool(condition())

@@ -13,7 +13,7 @@ from glass_fracture_node.convert import pattern_from_msg, shards_from_msg
 from glass_fracture_node.node import SHARDS_QOS, FractureNode
 
 from conftest import fresh_domain
-from rosutil import call, ros_context, spin_until
+from rosutil import call, publish_until, ros_context, spin_until
 
 
 @pytest.fixture
@@ -76,8 +76,7 @@ def test_topic_contact_in_shards_out(rig):
     client_node.create_subscription(ShardArray, "shards", got.append, SHARDS_QOS)
     pub = client_node.create_publisher(ContactEvent, "contacts", 10)
     spin_until(executor, lambda: pub.get_subscription_count() > 0, 10)
-    pub.publish(contact_msg(contact_id=77))
-    assert spin_until(executor, lambda: got, 30)
+    assert publish_until(executor, pub, contact_msg(contact_id=77), lambda: got, 30)
     assert got[0].contact_id == 77 and got[0].success
 
 

@@ -18,7 +18,7 @@ from glass_fracture_node.launching import find_executable, ros2_run, stop
 from glass_fracture_node.node import SHARDS_QOS
 
 from conftest import ROOT, fresh_domain
-from rosutil import call, ros_context, spin_until
+from rosutil import call, publish_until, ros_context, spin_until
 
 
 @pytest.fixture(scope="module")
@@ -75,8 +75,7 @@ def test_contact_topic_in_shards_topic_out(remote):
     node.create_subscription(ShardArray, "/shards", lambda m: got.append(m) if m.contact_id == 4242 else None, SHARDS_QOS)
     pub = node.create_publisher(ContactEvent, "/contacts", 10)
     assert spin_until(executor, lambda: pub.get_subscription_count() > 0, 30)
-    pub.publish(contact_msg(contact_id=4242))
-    assert spin_until(executor, lambda: got, 60), "no ShardArray came back over DDS"
+    assert publish_until(executor, pub, contact_msg(contact_id=4242), lambda: got, 60), "no ShardArray came back over DDS"
     msg = got[0]
     assert msg.success and msg.pane_id == "pane"
     data = shards_from_msg(msg)

@@ -132,5 +132,8 @@ def test_any_outline(outline, materials):
 def test_huge_request_is_refused_before_work(materials):
     with pytest.raises(FractureError, match="max_shards"):
         run(make_contact(materials), {"radials": 2000, "concentrics": 1000})
+    with pytest.raises(FractureError, match="branch_chance"):
+        run(make_contact(materials), {"radials": 2000, "radial_scale": 0.0015, "branch_chance": 1.0, "concentrics": 0,
+                                      "max_shards": 10_000_000})
     with pytest.raises(FractureError, match="radial_scale"):
         run(make_contact(materials), {"radials": 1000, "radial_scale": 1e-4, "concentrics": 0, "max_shards": 10_000_000})

@@ -126,6 +126,10 @@ def pattern(polygon: shapely.Polygon, impact: np.ndarray, params, seed: int) -> 
         outline = shapely.get_coordinates(polygon.exterior)
         child_reach = float(np.max(np.linalg.norm(outline[None, :, :] - child_starts[:, None, :], axis=2)))
         n_steps = max(2, math.ceil(WALK_REACH_FACTOR * child_reach / step))
+        if len(children) * (n_steps + 1) > MAX_POINTS:
+            raise FractureError(f"branch_chance = {float(params['branch_chance']):g} makes {len(children)} branches in "
+                                f"generation {generation + 1} ({len(children) * (n_steps + 1)} points; accepted: at most "
+                                f"{MAX_POINTS})")
         paths = walk(rng_b, child_starts, child_headings, n_steps, step, float(params["radial_curviness"]),
                      float(params["radial_jaggedness"]))
         chance = chance * chance            # the thesis squares the branch chance each generation
