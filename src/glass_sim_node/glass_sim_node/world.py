@@ -363,10 +363,10 @@ class World:
         held = 0
         constraints = []
         hull_vertices = []
-        for i, (vertices, _tri, kinds) in enumerate(shards.meshes):
+        for i, (vertices, triangles, kinds) in enumerate(shards.meshes):
             moments, frame = principal_frame(shards.inertia[i])
             axes[i] = frame
-            shape, hull = self._collision_shape(vertices, _tri, kinds, shards.centroid[i], frame)
+            shape, hull = self._collision_shape(vertices, triangles, kinds, shards.centroid[i], frame)
             hull_vertices.append(hull)
             world_rot = rot @ frame
             position = origin + rot @ shards.centroid[i]
