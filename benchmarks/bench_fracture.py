@@ -15,7 +15,6 @@ import statistics
 import sys
 import time
 
-import numpy as np
 import rclpy
 from glass_fracture_msgs_py.msg import ContactEvent, ShardArray
 from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, ParameterValue

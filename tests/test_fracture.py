@@ -1,6 +1,5 @@
 """Shards: conservation, watertight prisms, no overlaps, mass properties, face kinds, bad input."""
 
-import math
 
 import numpy as np
 import pytest

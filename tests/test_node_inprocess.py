@@ -2,7 +2,6 @@
 
 import math
 
-import numpy as np
 import pytest
 from glass_fracture_msgs_py.msg import ContactEvent, ShardArray
 from glass_fracture_msgs_py.srv import Fracture

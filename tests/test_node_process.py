@@ -1,8 +1,6 @@
 """The fracture node as its own process, found the way `ros2 run` finds it, over real DDS."""
 
 import math
-import subprocess
-import time
 
 import numpy as np
 import pytest
@@ -12,7 +10,7 @@ from glass_fracture_msgs_py.srv import Fracture
 from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters
 
-from glass_fracture_node.contacts import contact_msg, pane_msg, rectangle
+from glass_fracture_node.contacts import contact_msg, pane_msg
 from glass_fracture_node.convert import packed, pattern_from_msg, shards_from_msg
 from glass_fracture_node.launching import find_executable, ros2_run, stop
 from glass_fracture_node.node import SHARDS_QOS
@@ -111,9 +109,8 @@ def test_param_set_rejects_with_reason(remote, name, value, fragment):
     assert after == before
 
 
-def holed_pane_with_crossing():
-    msg = pane_msg(np.array([[0, 0], [1, 1], [1, 0], [0, 1]], float))
-    return msg
+def self_crossing_pane():
+    return pane_msg(np.array([[0, 0], [1, 1], [1, 0], [0, 1]], float))   # a bow tie
 
 
 @pytest.mark.parametrize("case,fragment", [
@@ -133,7 +130,7 @@ def test_bad_contact_answered_and_node_stays_up(remote, case, fragment):
     elif case == "unknown_material":
         contact.pane.material.name = "kryptonite"
     elif case == "self_crossing":
-        contact.pane = holed_pane_with_crossing()
+        contact.pane = self_crossing_pane()
         contact.point_pane.x, contact.point_pane.y = 0.5, 0.2
     elif case == "over_limit":
         names, values = ("radials", "concentrics"), (2000, 1000)

@@ -4,15 +4,10 @@ import numpy as np
 import pytest
 import shapely
 
-from glass_fracture_node.core import FractureError, pattern, run
+from glass_fracture_node.core import FractureError, run
 from glass_fracture_node.core.pattern import BRANCH, CONCENTRIC, RADIAL
 
 from conftest import OUTLINES, make_contact
-
-
-def params_for(materials, **overrides):
-    contact = make_contact(materials)
-    return run(contact, overrides).parameters.values
 
 
 def test_radial_count_equals_parameter(materials):

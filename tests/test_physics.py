@@ -2,7 +2,6 @@
 
 import math
 
-import numpy as np
 import pytest
 
 from glass_fracture_node.core import FractureError, derive, load_materials, physics

@@ -1,7 +1,6 @@
 """Scene files: validated up front, errors name the key, the value and what is accepted."""
 
 import pytest
-import yaml
 
 from glass_sim_node.scene import SceneError, load_scene, parse_scene
 

@@ -1,6 +1,5 @@
 """The pybullet world on its own (no ROS): contacts against analytic paths, the swap, momentum, rest."""
 
-import math
 
 import numpy as np
 import pytest

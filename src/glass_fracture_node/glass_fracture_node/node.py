@@ -15,8 +15,7 @@ import traceback
 import rclpy
 from glass_fracture_msgs_py.msg import ContactEvent, ShardArray
 from glass_fracture_msgs_py.srv import Fracture
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType,
-                                SetParametersResult)
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult)
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node

@@ -80,7 +80,7 @@ class SimNode(Node):
         self.clock_pub = self.create_publisher(Clock, "/clock", CLOCK_QOS)
         self.markers_pub = self.create_publisher(MarkerArray, "shard_markers", 1)
         self.events_pub = self.create_publisher(String, "sim_events", RELIABLE)
-        self.create_subscription(ShardArray, "shards", self._on_shards, SHARDS_QOS)
+        self.shards_sub = self.create_subscription(ShardArray, "shards", self._on_shards, SHARDS_QOS)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_service(Trigger, "~/pause", self._on_pause)
         self.create_service(Trigger, "~/resume", self._on_resume)
@@ -233,8 +233,10 @@ class SimNode(Node):
         contact.published = time.monotonic()
         timeout = self.get_parameter("swap_timeout").value
         deadline = time.monotonic() + timeout
-        while self.contacts_pub.get_subscription_count() == 0 and time.monotonic() < deadline and not self._stop:
-            time.sleep(0.01)                          # a (re)started fracture node must be discovered first
+        # a (re)started fracture node must be discovered first: someone hears contacts and someone sends shards
+        while (self.contacts_pub.get_subscription_count() == 0 or self.shards_sub.get_publisher_count() == 0) \
+                and time.monotonic() < deadline and not self._stop:
+            time.sleep(0.01)
         self.contacts_pub.publish(msg)
         self.get_logger().info(f"contact {contact_id}: '{contact.impactor.id}' on '{contact.pane.id}' at "
                                f"{contact.time:.4f} s, {speed:.2f} m/s")
