@@ -21,7 +21,6 @@ import sys
 import tempfile
 import time
 
-import numpy as np
 import pybullet
 import rclpy
 import yaml
@@ -31,26 +30,15 @@ from glass_fracture_msgs_py.msg import ShardPoses
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
-from glass_fracture_node.core import Contact, Pane, load_materials, run
+from glass_fracture_node.core import load_materials
 from glass_fracture_node.launching import ros2_run, stop
+from glass_sim_node.inprocess import core_shards
 from glass_sim_node.node import SimNode
-from glass_sim_node.world import ShardSet
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PATTERNS = [(20, 10), (50, 25), (100, 50)]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 from bench_fracture import machine  # noqa: E402
-
-
-def shards_for(contact, library, radials, concentrics) -> ShardSet:
-    spec = contact.pane
-    rot = spec.pose.matrix()
-    core = Contact(Pane(spec.outline, spec.holes, spec.thickness, library[spec.material], spec.framed),
-                   contact.point_pane[:2], rot.T @ contact.velocity, contact.impactor.mass, contact.impactor.radius, seed=7)
-    result = run(core, {"radials": radials, "concentrics": concentrics})
-    s = result.shards
-    meshes = [(s.mesh(i)[0], s.mesh(i)[1].astype(np.int64), s.kinds(i)) for i in range(len(s))]
-    return ShardSet(1, meshes, s.mass, s.centroid, s.inertia, result.parameters["force_falloff"])
 
 
 def overhead(radials: int, concentrics: int, sim_seconds: float):
@@ -68,7 +56,8 @@ def overhead(radials: int, concentrics: int, sim_seconds: float):
                 break
         contact = contacts[0]
         t = time.perf_counter()
-        report = world.swap(contact, shards_for(contact, library, radials, concentrics))
+        report = world.swap(contact, core_shards(contact, library, {"radials": radials, "concentrics": concentrics},
+                                                 seed=7))
         swap_s = time.perf_counter() - t
         bare, tick = [], []
 

@@ -4,16 +4,16 @@ from __future__ import annotations
 
 import copy
 
-import numpy as np
 
-from glass_fracture_node.core import Contact, Pane, load_materials, run
+from glass_fracture_node.core import load_materials
+from glass_sim_node.inprocess import core_shards, world_materials
 from glass_sim_node.scene import parse_scene
 from glass_sim_node.world import ShardSet, World
 
 from conftest import ROOT
 
 LIBRARY = load_materials(ROOT / "config" / "materials.yaml")
-MATERIALS = {name: {f: getattr(m, f) for f in ("friction", "restitution", "density")} for name, m in LIBRARY.items()}
+MATERIALS = world_materials(LIBRARY)
 
 BASE = {
     "world": {"gravity": [0, 0, -9.81], "physics_rate": 240, "solver_iterations": 30, "ground": True,
@@ -47,15 +47,8 @@ def make_world(data=None, **kw) -> World:
 
 def shards_for(contact, overrides=None, falloff=0.02) -> ShardSet:
     """Real shards for a world contact, from the fracture core (what the node would send)."""
-    spec = contact.pane
-    rot = spec.pose.matrix()
-    core = Contact(Pane(spec.outline, spec.holes, spec.thickness, LIBRARY[spec.material], spec.framed),
-                   contact.point_pane[:2], rot.T @ contact.velocity, contact.impactor.mass, contact.impactor.radius,
-                   seed=11)
-    result = run(core, {"radials": 8, "concentrics": 2, **(overrides or {})})
-    s = result.shards
-    meshes = [(s.mesh(i)[0], s.mesh(i)[1].astype(np.int64), s.kinds(i)) for i in range(len(s))]
-    return ShardSet(1, meshes, s.mass, s.centroid, s.inertia, falloff)
+    return core_shards(contact, LIBRARY, {"radials": 8, "concentrics": 2, **(overrides or {})}, seed=11,
+                       falloff=falloff)
 
 
 def run_until_contact(world: World, limit: float = 5.0):

@@ -95,13 +95,16 @@ class FractureNode(Node):
         return out
 
     # -- fracture ---------------------------------------------------------------------
-    def fracture(self, contact: ContactEvent, names=(), values=()) -> ShardArray:
-        """Fracture one contact; never raises: failures come back as success = false with the reason."""
+    def fracture(self, contact: ContactEvent, names=(), values=(), node_overrides=None) -> ShardArray:
+        """Fracture one contact; never raises: failures come back as success = false with the reason.
+
+        ``node_overrides``: the node's parameters as overrides, when the caller has read them already.
+        """
         start = time.perf_counter()
         try:
             if len(names) != len(values):
                 raise FractureError(f"override_names has {len(names)} entries but override_values has {len(values)}")
-            overrides = self.node_overrides()
+            overrides = dict(self.node_overrides() if node_overrides is None else node_overrides)
             for name, value in zip(names, values):
                 if math.isnan(value):
                     overrides[name] = float("nan")
@@ -125,19 +128,16 @@ class FractureNode(Node):
             return failure_msg(contact, f"internal error: {type(exc).__name__}: {exc}")
 
     def _on_contact(self, contact: ContactEvent) -> None:
-        try:
-            key = (contact.contact_id, contact.seed, tuple(sorted(self.node_overrides().items())))
-        except FractureError:
-            key = None
-        if key is not None and key in self._served:
+        overrides = self.node_overrides()        # every value was checked when it was set
+        key = (contact.contact_id, contact.seed, tuple(sorted(overrides.items())))
+        if key in self._served:
             self.get_logger().info(f"contact {contact.contact_id} repeated: sending the shards again")
             self.shards_pub.publish(self._served[key])
             return
-        result = self.fracture(contact)
-        if key is not None:
-            self._served[key] = result
-            while len(self._served) > SERVED_CACHE:
-                self._served.popitem(last=False)
+        result = self.fracture(contact, node_overrides=overrides)
+        self._served[key] = result
+        while len(self._served) > SERVED_CACHE:
+            self._served.popitem(last=False)
         self.shards_pub.publish(result)
 
     def _on_fracture(self, request: Fracture.Request, response: Fracture.Response) -> Fracture.Response:

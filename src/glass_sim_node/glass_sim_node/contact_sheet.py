@@ -118,24 +118,29 @@ def render_contact_sheet(bag_path, out_path, moments_after_contact=(-0.02, 0.005
     scale = 0.9 * min(panel[0] / max(hi[0] - lo[0], 1e-6), (panel[1] - 30) / max(hi[1] - lo[1], 1e-6))
     centre = 0.5 * (lo + hi)
     sheet = Image.new("RGB", (3 * panel[0], 2 * panel[1]), "white")
+
+    def to_px(uv: np.ndarray) -> list[tuple[float, float]]:
+        """Screen coordinates (u, v; m) -> pixel tuples of a panel (y down, a text strip below)."""
+        x = panel[0] / 2 + (uv[:, 0] - centre[0]) * scale
+        y = (panel[1] - 30) / 2 + 15 - (uv[:, 1] - centre[1]) * scale
+        return list(zip(x.tolist(), y.tolist()))
+
+    def px(points) -> list[tuple[float, float]]:
+        return to_px(camera.project(np.atleast_2d(points))[:, :2])
+
     for n, (t, msg) in enumerate(frames):
         img = Image.new("RGB", panel, (248, 248, 245))
         draw = ImageDraw.Draw(img)
-
-        def px(p):
-            q = camera.project(np.atleast_2d(p))[:, :2]
-            return [(panel[0] / 2 + (u - centre[0]) * scale, (panel[1] - 30) / 2 + 15 - (v - centre[1]) * scale) for u, v in q]
-
         draw.polygon(px(floor), fill=(225, 222, 212))
         shards = shard_world_vertices(meshes, msg)
         if not shards and pane_outline is not None:
             draw.polygon(px(pane_outline), fill=(190, 220, 245), outline=(80, 120, 160))
-        order = np.argsort([-camera.project(s.mean(axis=0))[2] for s in shards]) if shards else []
-        for i in order:
-            hull = _hull(camera.project(shards[i])[:, :2])
-            pts2 = [(panel[0] / 2 + (u - centre[0]) * scale, (panel[1] - 30) / 2 + 15 - (v - centre[1]) * scale) for u, v in hull]
-            if len(pts2) >= 3:
-                draw.polygon(pts2, fill=(170, 205, 235), outline=(60, 100, 140))
+        if shards:                                           # far shards first (painter's order)
+            depth = camera.project(np.array([s.mean(axis=0) for s in shards]))[:, 2]
+            for i in np.argsort(-depth):
+                hull = _hull(camera.project(shards[i])[:, :2])
+                if len(hull) >= 3:
+                    draw.polygon(to_px(hull), fill=(170, 205, 235), outline=(60, 100, 140))
         radius = rec.contacts[0].impactor_radius if rec.contacts else 0.03
         imp = np.asarray(msg.impactor_poses, float).reshape(-1, 7)
         for pose in imp:

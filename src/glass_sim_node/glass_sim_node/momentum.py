@@ -99,6 +99,3 @@ def quaternion_products(a: np.ndarray, b: np.ndarray) -> np.ndarray:
                      aw * bz + ax * by - ay * bx + az * bw,
                      aw * bw - ax * bx - ay * by - az * bz], axis=1)
 
-
-def matrices_to_quaternions(m: np.ndarray) -> np.ndarray:
-    return np.array([matrix_to_quaternion(r) for r in m]) if len(m) else np.zeros((0, 4))

@@ -30,6 +30,7 @@ from visualization_msgs.msg import MarkerArray
 from glass_fracture_node.core import FractureError, load_materials
 
 from .convert import contact_to_msg, poses_to_msg, shard_markers, shard_set_from_msg, stamp
+from .inprocess import world_materials
 from .scene import SceneError, load_scene
 from .world import World
 
@@ -69,9 +70,7 @@ class SimNode(Node):
         self.declare_parameter("start_paused", False, ParameterDescriptor(
             description="wait for ~/resume before the first step (lets recorders and viewers connect)"))
         materials_path = self.get_parameter("materials_file").value or None
-        library = load_materials(materials_path)
-        self.materials = {name: {f: getattr(m, f) for f in ("friction", "restitution", "density")}
-                          for name, m in library.items()}
+        self.materials = world_materials(load_materials(materials_path))
         self.scene = load_scene(self.get_parameter("scene").value, self.materials)
         self.world = World(self.scene, self.materials, breaking_speed=self.get_parameter("breaking_speed").value,
                            hold_release_speed=self.get_parameter("hold_release_speed").value)
@@ -178,7 +177,7 @@ class SimNode(Node):
                 pending = bool(self._waiting)
             if self.world.time >= self.scene.world.duration - 1e-12 and not pending:   # done: nothing left waiting
                 self._publish_poses()
-                self.event("done", steps=self.world.steps, shards=int(len(self.world.shard_poses()[0])))
+                self.event("done", steps=self.world.steps, shards=self.world.shard_count())
                 self.done.set()
 
     def tick(self, real_time: bool = False) -> None:

@@ -98,12 +98,9 @@ class _ShardBodies:
     bodies: list[int]
     axes: np.ndarray              # (n, 3, 3) principal axes in the pane frame
     centroid: np.ndarray          # (n, 3) pane frame
-    pane_rotation: np.ndarray
-    pane_position: np.ndarray
-    constraints: list[int]
     hulls: list[np.ndarray]       # collision hull vertices of each body, body frame (m)
-    calm: np.ndarray = None       # s each body has been slow
-    axes_conjugate: np.ndarray = None   # (n, 4) conjugate quaternions of ``axes``
+    calm: np.ndarray              # s each body has been slow
+    axes_conjugate: np.ndarray    # (n, 4) conjugate quaternions of ``axes``, kept for every pose read-out
 
 
 class World:
@@ -361,7 +358,6 @@ class World:
         transfer = distribute(contact.impactor.mass, contact.velocity, contact.normal, shards.mass, distances,
                               touched, shards.force_falloff)
         held = 0
-        constraints = []
         hull_vertices = []
         for i, (vertices, triangles, kinds) in enumerate(shards.meshes):
             moments, frame = principal_frame(shards.inertia[i])
@@ -383,12 +379,11 @@ class World:
                                          childFrameOrientation=matrix_to_quaternion(world_rot).tolist(),
                                          physicsClientId=c)
                 p.changeConstraint(cid, maxForce=self.hold_force * 9.81 * float(shards.mass[i]), physicsClientId=c)
-                constraints.append(cid)
                 held += 1
             bodies.append(body)
         p.resetBaseVelocity(imp.body, transfer.impactor_velocity.tolist(), [0, 0, 0], physicsClientId=c)
-        self.shard_sets.append(_ShardBodies(shards.contact_id, bodies, axes, shards.centroid.copy(), rot.copy(),
-                                            origin.copy(), constraints, hull_vertices, np.zeros(n),
+        self.shard_sets.append(_ShardBodies(shards.contact_id, bodies, axes, shards.centroid.copy(), hull_vertices,
+                                            np.zeros(n),
                                             np.array([matrix_to_quaternion(a) for a in axes]) * [-1, -1, -1, 1]))
         measured_given = sum((shards.mass[i] * self.state(b)[1] for i, b in enumerate(bodies)), np.zeros(3))
         measured_kept = contact.impactor.mass * self.state(imp.body)[1]
@@ -432,6 +427,9 @@ class World:
     def shard_velocities(self) -> np.ndarray:
         out = [self.state(b)[1] for s in self.shard_sets for b in s.bodies]
         return np.array(out) if out else np.zeros((0, 3))
+
+    def shard_count(self) -> int:
+        return sum(len(s.bodies) for s in self.shard_sets)
 
     def shard_centres(self) -> np.ndarray:
         out = [self.state(b)[0] for s in self.shard_sets for b in s.bodies]

@@ -37,7 +37,6 @@ class Network:
             c = np.asarray(ring.coords)
             segs.append(np.stack([c[:-1], c[1:]], axis=1))
         self._static = np.concatenate(segs)                      # (S, 2, 2)
-        self._static_is_edge = np.ones(len(self._static), bool)
         self._tree = None
         self._same: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._generation: list[np.ndarray] = []
@@ -64,9 +63,7 @@ class Network:
 
     def close_generation(self) -> None:
         if self._generation:
-            new = np.concatenate(self._generation)
-            self._static = np.concatenate([self._static, new])
-            self._static_is_edge = np.concatenate([self._static_is_edge, np.zeros(len(new), bool)])
+            self._static = np.concatenate([self._static, *self._generation])
         self._tree = None
         self._same.clear()
         self._generation = []
@@ -96,6 +93,15 @@ class Network:
         return best_pos, best_point
 
 
+def _crossings(p0, p1, q0, q1, start) -> tuple[np.ndarray, np.ndarray]:
+    """Which segments p0p1 truly cross q0q1 away from their crack's ``start``, and where (t along p)."""
+    t, u = segment_params(p0, p1, q0, q1)
+    crossing = (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)
+    hit = p0 + np.nan_to_num(t)[:, None] * (p1 - p0)
+    crossing &= np.linalg.norm(hit - start, axis=1) > START_TOLERANCE * np.linalg.norm(p1 - p0, axis=1)
+    return crossing, t
+
+
 def first_hits(network: Network, paths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """For each tentative path (m, K+1, 2): the first crossing with the edge or an older crack.
 
@@ -117,16 +123,11 @@ def first_hits(network: Network, paths: np.ndarray) -> tuple[np.ndarray, np.ndar
     # bounding-box candidates from the tree (C), the exact crossing test in numpy
     a, b = network.static_tree().query(lines)
     if len(a):
-        q0, q1 = network._static[b, 0], network._static[b, 1]
-        t, u = segment_params(p0[a], p1[a], q0, q1)
-        crossing = (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)
-        a, b, t, q0, q1 = a[crossing], b[crossing], t[crossing], q0[crossing], q1[crossing]
+        crossing, t = _crossings(p0[a], p1[a], network._static[b, 0], network._static[b, 1], start[seg_owner[a]])
+        a, t = a[crossing], t[crossing]
     if len(a):
         hit = p0[a] + t[:, None] * (p1[a] - p0[a])
-        seg_len = np.linalg.norm(p1[a] - p0[a], axis=1)
-        ok = np.linalg.norm(hit - start[seg_owner[a]], axis=1) > START_TOLERANCE * seg_len
         where = seg_index[a] + t
-        where[~ok] = np.inf
         order = np.lexsort((where, seg_owner[a]))
         owner_sorted = seg_owner[a][order]
         firsts = order[np.concatenate([[True], owner_sorted[1:] != owner_sorted[:-1]])]
@@ -138,11 +139,7 @@ def first_hits(network: Network, paths: np.ndarray) -> tuple[np.ndarray, np.ndar
     keep = seg_owner[b] < seg_owner[a]                            # only earlier cracks can stop crack a
     a, b = a[keep], b[keep]
     if len(a):
-        t, u = segment_params(p0[a], p1[a], p0[b], p1[b])
-        crossing = (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)
-        hit = p0[a] + np.nan_to_num(t)[:, None] * (p1[a] - p0[a])
-        seg_len = np.linalg.norm(p1[a] - p0[a], axis=1)
-        crossing &= np.linalg.norm(hit - start[seg_owner[a]], axis=1) > START_TOLERANCE * seg_len
+        crossing, _ = _crossings(p0[a], p1[a], p0[b], p1[b], start[seg_owner[a]])
         a, b = a[crossing], b[crossing]
     if len(a):
         owner = seg_owner[a]

@@ -88,7 +88,8 @@ def pattern(polygon: shapely.Polygon, impact: np.ndarray, params, seed: int) -> 
     impact = np.asarray(impact, float)
     streams = family_streams(seed)
     network = Network(polygon)
-    reach = float(np.max(np.linalg.norm(shapely.get_coordinates(polygon.exterior) - impact, axis=1)))
+    outline = shapely.get_coordinates(polygon.exterior)
+    reach = float(np.max(np.linalg.norm(outline - impact, axis=1)))
     terminate = float(params["terminating_distance"])
     polylines: list[np.ndarray] = []
     families: list[int] = []
@@ -123,7 +124,6 @@ def pattern(polygon: shapely.Polygon, impact: np.ndarray, params, seed: int) -> 
             break
         child_starts = np.array([c[0] for c in children])
         child_headings = np.array([c[1] for c in children])
-        outline = shapely.get_coordinates(polygon.exterior)
         child_reach = float(np.max(np.linalg.norm(outline[None, :, :] - child_starts[:, None, :], axis=2)))
         n_steps = max(2, math.ceil(WALK_REACH_FACTOR * child_reach / step))
         if len(children) * (n_steps + 1) > MAX_POINTS:
