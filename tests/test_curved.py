@@ -419,7 +419,7 @@ def test_the_cut_of_a_surface_pane_is_its_prisms(results, name, sliver):
     centroid by under 0.1 um; the cylinder's rim walls are flat.)
     """
     from glass_fracture_node.core.cut import cut
-    from glass_fracture_node.core import curved
+    from glass_fracture_node.core import curved_shards as curved
     from glass_fracture_node.core.solid import offset_solid
     result = results[name]
     chart = result.layout.chart

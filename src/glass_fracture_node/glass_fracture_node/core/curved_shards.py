@@ -1,0 +1,238 @@
+"""Chart cells to shard solids on a curved pane: overlay, lift, caps, the glass past the chart, the cut. SI units.
+
+Each face (a polygon in a chart of the mid-surface) is overlaid with the chart triangles, so every cap piece
+lies in one mesh triangle, where the map back to the surface is affine: the shard caps lie exactly on the
+glass's two faces. Each face becomes a curved prism (:mod:`.solid`, cut by :mod:`.cut`): caps at +-h/2 along
+the interpolated normal, walls through the thickness. The surface beyond the chart (past the cut locus) is
+one shard per connected piece, its cap sewn to the chart's shards along their common edge.
+"""
+
+from __future__ import annotations
+
+import mapbox_earcut
+import numpy as np
+import shapely
+
+from .caps import cap_triangles, ccw, unique_rows
+from .chart import Chart, _component, _triangle_adjacency
+from .cut import shards as cut_shards
+from .errors import FractureError
+from .shards import Shards
+from .solid import build
+from .surface import PaneSolid, Surface
+
+
+def pane_volume(surface: Surface, normals: np.ndarray, thickness: float) -> float:
+    """Volume (m^3) of the whole pane solid: both faces and the rim wall."""
+    owner = np.zeros(len(surface.triangles), np.int64)
+    shards = build(surface.vertices, normals, thickness, surface.triangles, owner, 1,
+                   lambda a, b: np.ones(len(a), bool), 1.0)
+    return float(shards.volume[0])
+
+
+def shards_on_surface(layout: Chart, faces: np.ndarray, thickness: float, density: float,
+                      solid: PaneSolid | None = None) -> Shards:
+    """The curved prisms of chart ``faces`` (oriented polygons in uv, m), plus the surface beyond the chart."""
+    # -- overlay: node the faces' outlines with the chart triangles' edges, then polygonize the pieces
+    lines = np.concatenate([_unique_segments(faces), _interior_edges(layout)])
+    pieces = shapely.get_parts(shapely.polygonize(shapely.get_parts(shapely.union_all(lines))))
+    probe = shapely.point_on_surface(pieces)
+    face_tree = shapely.STRtree(faces)
+    p_idx, f_idx = face_tree.query(probe, predicate="within")
+    piece_face = np.full(len(pieces), -1, np.int64)
+    piece_face[p_idx] = f_idx
+    keep = piece_face >= 0
+    pieces, probe, piece_face = pieces[keep], probe[keep], piece_face[keep]
+    piece_tri = layout.locate(shapely.get_coordinates(probe))
+    # -- piece rings: global vertices by exact chart coordinates
+    rings, ring_piece = shapely.get_rings(pieces, return_index=True)
+    xy, ring_of = shapely.get_coordinates(rings, return_index=True)
+    last = np.r_[ring_of[1:] != ring_of[:-1], True]
+    xy, ring_of = xy[~last], ring_of[~last]
+    uniq, gid, _count = unique_rows(xy)
+    vertex_tri = np.empty(len(uniq), np.int64)
+    vertex_tri[gid] = piece_tri[ring_piece[ring_of]]
+    points, normals = layout.lift(uniq, vertex_tri)
+    # -- cap triangles: a fan for every convex one-ring piece (most of them), earcut for the rest
+    ring_counts = np.bincount(ring_of, minlength=len(rings))
+    ring_end = np.cumsum(ring_counts)
+    piece_ring_bounds = np.searchsorted(ring_piece, np.arange(len(pieces) + 1))
+    xy_c = np.ascontiguousarray(xy)
+    local, tri_piece = cap_triangles(xy_c, ring_counts, ring_end, piece_ring_bounds)
+    # a fan or an earcut call winds all its triangles alike: the sign of a piece's summed area is robust where a
+    # near-degenerate triangle's own sign is not
+    a, b, c = xy_c[local[:, 0]], xy_c[local[:, 1]], xy_c[local[:, 2]]
+    signed = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    flip = (np.bincount(tri_piece, weights=signed, minlength=len(pieces)) < 0)[tri_piece]
+    local[flip] = local[flip][:, ::-1]
+    cap = gid[local]
+    owner = piece_face[tri_piece]
+    n_faces = len(faces)
+    # -- the surface beyond the chart: one shard per connected piece, sewn along the chart's edge
+    n_chart_vertices = len(uniq)
+    rim_xy = _rim_lines(layout)
+    g_points, g_normals, extra_shards, rim_beyond = points, normals, 0, None
+    if not layout.inside.all():
+        cap_out, owner_out, g_points, g_normals, extra_shards, rim_beyond = _beyond(layout, uniq, points, normals,
+                                                                                   n_faces)
+        cap = np.concatenate([cap, cap_out])
+        owner = np.concatenate([owner, owner_out])
+    tol = _tol(layout)
+
+    def rim_edge(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        out = np.zeros(len(a), bool)
+        # a wall walked both ways (by the shards on its two sides) is a crack: only the others can be rim
+        n_all = np.int64(len(g_points))
+        shared = np.isin(a * n_all + b, b * n_all + a)
+        chart_edge = (a < n_chart_vertices) & (b < n_chart_vertices) & ~shared
+        if rim_xy is not None and chart_edge.any():
+            mid = 0.5 * (uniq[a[chart_edge]] + uniq[b[chart_edge]])
+            out[chart_edge] = shapely.dwithin(rim_xy, shapely.points(mid), tol)
+        if rim_beyond is not None:
+            other = ~chart_edge & ~shared
+            out[other] = rim_beyond(a[other], b[other])
+        return out
+
+    return cut_shards(g_points, g_normals, thickness, cap, owner, n_faces + extra_shards, rim_edge, density, solid)
+
+
+def _tol(layout: Chart) -> float:
+    return 1e-9 * max(1.0, float(np.abs(layout.uv).max()))
+
+
+def _rim_lines(layout: Chart):
+    """The mesh rim inside the chart, as lines in uv (or None)."""
+    rim = layout.surface.boundary_edges()
+    in_chart = np.zeros(len(layout.surface.vertices), bool)
+    in_chart[layout.surface.triangles[layout.inside].ravel()] = True
+    rim = rim[in_chart[rim[:, 0]] & in_chart[rim[:, 1]]]
+    if len(rim) == 0:
+        return None
+    lines = shapely.multilinestrings(shapely.linestrings(layout.uv[rim]))
+    shapely.prepare(lines)
+    return lines
+
+
+def _beyond(layout: Chart, uniq: np.ndarray, points: np.ndarray, normals: np.ndarray, first_shard: int):
+    """Cap triangles of the surface outside the chart, one shard per connected piece.
+
+    Returns (cap, owner, all points, all normals, number of new shards, rim test of an edge (a, b) beyond).
+    Mesh vertices on the chart's edge keep their chart ids; points the chart's faces put on a chart-edge
+    mesh edge are inserted into the outside triangle there, so both sides share the same vertices.
+    """
+    surface = layout.surface
+    tris = surface.triangles
+    outside = ~layout.inside
+    adjacency = _triangle_adjacency(tris, len(surface.vertices))
+    in_chart_vertex = np.zeros(len(surface.vertices), bool)
+    in_chart_vertex[tris[layout.inside].ravel()] = True
+    # global ids of mesh vertices: chart vertices by their exact uv, the rest appended
+    gid_of = np.full(len(surface.vertices), -1, np.int64)
+    chart_vs = np.nonzero(in_chart_vertex)[0]
+    pos = _find_rows(uniq, layout.uv[chart_vs])
+    gid_of[chart_vs] = pos
+    rest = np.nonzero(~in_chart_vertex)[0]
+    gid_of[rest] = len(uniq) + np.arange(len(rest))
+    all_points = np.vstack([points, surface.vertices[rest]])
+    all_normals = np.vstack([normals, layout.normals[rest]])
+    # chart-edge mesh edges: edges of outside triangles with both ends in the chart and an inside neighbour
+    out_ids = np.nonzero(outside)[0]
+    owner_of_tri = np.full(len(tris), -1, np.int64)
+    pieces = beyond_pieces(layout, adjacency)
+    for k, piece in enumerate(pieces):
+        owner_of_tri[piece] = first_shard + k
+    n_new = len(pieces)
+    chart_xy_tree = shapely.STRtree(shapely.points(uniq))
+    caps, owners = [], []
+    tol = _tol(layout)
+    for f in out_ids:
+        corner = tris[f]
+        ring = []
+        for k in range(3):
+            a, b = corner[k], corner[(k + 1) % 3]
+            ring.append(gid_of[a])
+            if in_chart_vertex[a] and in_chart_vertex[b]:
+                seg = shapely.linestrings(layout.uv[[a, b]])
+                near = chart_xy_tree.query(seg, predicate="dwithin", distance=tol)
+                ua, ub = layout.uv[a], layout.uv[b]
+                d = ub - ua
+                s = ((uniq[near] - ua) @ d) / (d @ d)
+                inner = (s > 1e-12) & (s < 1 - 1e-12)
+                for q in near[inner][np.argsort(s[inner])]:
+                    ring.append(int(q))
+        ring = np.array(ring, np.int64)
+        if len(ring) == 3:
+            caps.append(ring[None, :])
+        else:
+            # triangulate in the triangle's own plane
+            p = all_points[ring]
+            e1 = p[1] - p[0]
+            e1 /= np.linalg.norm(e1)
+            nrm = np.cross(p[1] - p[0], p[-1] - p[0])
+            e2 = np.cross(nrm / np.linalg.norm(nrm), e1)
+            plane = np.stack([(p - p[0]) @ e1, (p - p[0]) @ e2], axis=1)
+            local = mapbox_earcut.triangulate_float64(plane, np.array([len(ring)], np.uint32)).astype(np.int64)
+            caps.append(ccw(plane, local.reshape(-1, 3), ring[local].reshape(-1, 3)))
+        owners.append(np.full(len(caps[-1]), owner_of_tri[f]))
+    # the mesh rim beyond the chart: edges between two outside-or-chart-edge vertices on a rim mesh edge
+    rim = surface.boundary_edges()
+    rim_g = np.sort(gid_of[rim], axis=1)
+    n_all = len(all_points)
+    rim_keys = rim_g[:, 0] * n_all + rim_g[:, 1]
+
+    def rim_test(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        lo, hi = np.minimum(a, b), np.maximum(a, b)
+        return np.isin(lo * n_all + hi, rim_keys)
+
+    return np.concatenate(caps), np.concatenate(owners), all_points, all_normals, n_new, rim_test
+
+
+def beyond_pieces(layout: Chart, adjacency=None) -> list[np.ndarray]:
+    """The mesh triangles past the chart, one (sorted) index array per connected piece: the shards there, in
+    order (each is shard ``len(faces) + k`` of :func:`shards_on_surface`)."""
+    tris = layout.surface.triangles
+    if adjacency is None:
+        adjacency = _triangle_adjacency(tris, len(layout.surface.vertices))
+    remaining = ~layout.inside
+    pieces = []
+    while remaining.any():
+        comp = _component(adjacency, remaining, np.nonzero(remaining)[0][:1])
+        pieces.append(np.nonzero(comp)[0])
+        remaining &= ~comp
+    return pieces
+
+
+def _interior_edges(layout: Chart) -> np.ndarray:
+    """The chart triangles' edges inside the chart, as 2-point linestrings in uv.
+
+    The chart's own outline is left to the faces' outlines: a crack's end noded onto it lies on it only to
+    rounding, and a second copy of the outline would cut a zero-width sliver there.
+    """
+    tris = layout.surface.triangles[layout.inside]
+    edges = np.sort(np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]]), axis=1)
+    uniq, _inverse, count = unique_rows(edges)
+    inner = uniq[count == 2]
+    return shapely.linestrings(layout.uv[inner])
+
+
+def _unique_segments(faces: np.ndarray) -> np.ndarray:
+    """Every edge of the faces' rings once (a shared edge is in two faces), as 2-point linestrings."""
+    rings = shapely.get_rings(faces)
+    xy, ring_of = shapely.get_coordinates(rings, return_index=True)
+    same = ring_of[1:] == ring_of[:-1]
+    seg = np.stack([xy[:-1][same], xy[1:][same]], axis=1)                # (S, 2, 2)
+    swap = (seg[:, 0, 0] > seg[:, 1, 0]) | ((seg[:, 0, 0] == seg[:, 1, 0]) & (seg[:, 0, 1] > seg[:, 1, 1]))
+    seg[swap] = seg[swap][:, ::-1]
+    seg = unique_rows(seg.reshape(-1, 4))[0].reshape(-1, 2, 2)
+    return shapely.linestrings(seg)
+
+
+def _find_rows(table: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """Index of each of ``rows`` in the lexicographically sorted unique ``table`` (exact match)."""
+    view = np.ascontiguousarray(table).view([("x", float), ("y", float)]).ravel()
+    keys = np.ascontiguousarray(rows).view([("x", float), ("y", float)]).ravel()
+    pos = np.searchsorted(view, keys)
+    pos = np.minimum(pos, len(view) - 1)
+    if np.any(view[pos] != keys):
+        raise FractureError("internal: a chart-edge vertex is missing from the shard vertices")
+    return pos
