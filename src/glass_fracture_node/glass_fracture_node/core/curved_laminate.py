@@ -17,6 +17,7 @@ laminates (:mod:`.laminate`); here they are laid out in the surface's geometry:
   circle round the impact, reported in the impact's geodesic polar chart of the pane's mid-surface.
 * Bonds: every shard of the two plies next to a sheet adheres over its surface area outside the debonded
   geodesic disc (radius: impactor radius + the glass's thickness), as on flat panes.
+* Joints: the flat joint model in one chart of the mid-surface, pivots on the curved sheet (:mod:`.curved_joints`).
 
 ``ply_z`` and ``interlayer_z`` are offsets along the mid-surface's normal (m), the curved counterpart of the
 flat pane's z.
@@ -32,6 +33,7 @@ import shapely
 
 from . import curved_dicing, laminate
 from .chart import Chart, chart, insert_point
+from .curved_joints import curved_joints
 from .faces import merge_slivers, split
 from .pattern import CrackPattern
 from .shards import Shards
@@ -126,12 +128,14 @@ def report(layouts: list[PlyLayout], shards: list[Shards], surface: Surface, nor
     debond = impactor_radius + len(layouts) * h
     bonded = np.concatenate([bonded_area(lay, s, debond) for lay, s in zip(layouts, shards)])
     bond_shard, bond_sheet, bond_area = laminate.sheet_bonds(ply, bonded, len(sheet_z))
+    found, joint_notes = curved_joints(layouts, shards, mid_chart, ply, ply_z, sheet_z, t_i, bond_shard, bond_sheet,
+                                       bond_area, bool(intact), hole, material)
     return laminate.LaminateReport(
         ply=ply, ply_z=ply_z, interlayer_z=sheet_z, interlayer_thickness=t_i, interlayer_intact=bool(intact),
         interlayer_hole=hole, interlayer_volume=float(volume),
         interlayer_mass=float(volume * material.interlayer_density),
         tear_energy=float(tear_limit), impact_energy=float(impact_energy),
-        bond_shard=bond_shard, bond_sheet=bond_sheet, bond_area=bond_area, notes=notes)
+        bond_shard=bond_shard, bond_sheet=bond_sheet, bond_area=bond_area, notes=notes + joint_notes, joints=found)
 
 
 def bonded_area(layout: PlyLayout, shards: Shards, radius: float) -> np.ndarray:
