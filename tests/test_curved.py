@@ -20,7 +20,9 @@ from glass_fracture_node.core.surface import (Surface, bottle, cylinder_section,
 from conftest import ROOT
 
 LIBRARY = load_materials(ROOT / "config" / "materials.yaml")
-FEW = {"radials": 6, "concentrics": 3, "branch_chance": 0.0, "breaking_speed": 0.0}
+#: Few shards: annealed glass without its comminution zone here (the zone's chips on curved panes are tested in
+#: test_curved_glass_types.py).
+FEW = {"radials": 6, "concentrics": 3, "branch_chance": 0.0, "breaking_speed": 0.0, "crush_share": 0.0}
 BREAKS = {"breaking_speed": 0.0}           # tempered glass holds a thrown ball: these tests are about the break
 
 # (surface, thickness m, material, impact point on the +normal face direction, impactor velocity m/s)

@@ -11,6 +11,7 @@ the area distribution tends to an exponential whatever the start (Ziff & McGrady
 from __future__ import annotations
 
 import math
+from typing import Callable
 
 import numpy as np
 import shapely
@@ -43,14 +44,23 @@ def mean_fragment_area(material, central_tension: float, kinetic_energy: float, 
     return float(min(10.0, max(1.0e-9, dicing.SQUARE_AREA / n50))) if n50 > 0 else 10.0
 
 
-def fragments(polygon: shapely.Polygon, mean_area: float, rng: np.random.Generator) -> np.ndarray:
-    """Pieces (shapely Polygons tiling ``polygon``) whose mean area is ``mean_area`` m^2."""
-    target = max(1, int(round(polygon.area / mean_area)))
+def fragments(polygon: shapely.Polygon, mean_area: float, rng: np.random.Generator,
+              measure: Callable[[np.ndarray], np.ndarray] | None = None, total_area: float | None = None
+              ) -> np.ndarray:
+    """Pieces (shapely Polygons tiling ``polygon``) whose mean area is ``mean_area`` m^2.
+
+    When ``polygon`` lies in a chart of a curved pane: ``measure(pieces)`` gives each piece's area (m^2) on
+    the glass, which the split rate follows, and ``total_area`` (m^2) the glass's, which sets the piece count
+    (defaults: the chart's own areas).
+    """
+    area_of = shapely.area if measure is None else measure
+    total = polygon.area if total_area is None else total_area
+    target = max(1, int(round(total / mean_area)))
     pieces = np.array([polygon], dtype=object)
     for _ in range(MAX_ROUNDS):
         if len(pieces) >= target:
             break
-        areas = shapely.area(pieces)
+        areas = area_of(pieces)
         split = rng.uniform(0.0, 1.0, len(pieces)) < SPLIT_CHANCE * areas / areas.max()
         chosen = pieces[split]
         if len(chosen) == 0:

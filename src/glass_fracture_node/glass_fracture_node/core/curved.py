@@ -1,19 +1,19 @@
-"""The fracture of a curved (mesh) pane: the flat pattern laid out in the surface's geodesic polar chart.
+"""The fracture of a curved (mesh) pane: the flat pattern laid out in the surface's own geometry.
 
-The glass type picks what is laid out (:func:`run_curved`): the radial pattern below, tempered dicing over
-the whole surface (:mod:`.curved_dicing`), or one layout per ply of a laminate (:mod:`.curved_laminate`).
-Every layout is cells as polygons in a chart of the surface; :func:`shards_on_surface` turns them into solids.
+The glass type picks what is laid out (:func:`run_curved`): the radial pattern with annealed glass's
+comminution zone (:mod:`.curved_radial`), tempered dicing over the whole surface (:mod:`.curved_dicing`),
+chemically strengthened fragments over the whole surface (:mod:`.curved_chemical`), or one layout per ply
+of a laminate (:mod:`.curved_laminate`, its joints :mod:`.curved_joints`). Every layout is cells as polygons
+in a chart of the surface; :func:`.curved_shards.shards_on_surface` turns them into solids.
 
 1. The impact becomes a vertex of the mid-surface mesh; the log map around it gives the chart
-   (:mod:`.chart`): 2-D coordinates whose radius is the geodesic distance from the impact.
-2. The flat pipeline's pattern (:func:`.pattern.pattern`) and face split run unchanged in the chart, with
-   the parameters derived for the pane's material, thickness and geodesic reach: the cracks' spacing,
-   lengths and angles at the impact are those of a flat pane of the same glass.
-3. Each face is overlaid with the chart triangles, so every cap piece lies in one mesh triangle, where
-   the map back to the surface is affine: the shard caps lie exactly on the glass's two faces.
-4. Each face becomes a curved prism (:mod:`.solid`): caps at +-h/2 along the interpolated normal, walls
-   through the thickness. The surface beyond the chart (past the cut locus) is one shard per connected
-   piece, its cap sewn to the chart's shards along their common edge.
+   (:mod:`.chart`): 2-D coordinates whose radius is the geodesic distance from the impact. A pattern over
+   the whole pane, or cracks carried past that chart, use the conformal flattening (:mod:`.flatten`).
+2. The flat pipeline's laws run unchanged in the chart, with the parameters derived for the pane's
+   material, thickness and geodesic reach: the cracks' spacing, lengths and angles at the impact, and the
+   fragments' sizes, are those of a flat pane of the same glass.
+3. The cells become curved prisms on the glass (:mod:`.curved_shards`); this module checks that their
+   volumes fill the pane.
 """
 
 from __future__ import annotations
@@ -27,17 +27,15 @@ import numpy as np
 import shapely
 from glass_fracture_api.materials import Material
 
-from . import curved_dicing, curved_laminate, dicing, geodesic_pattern
+from . import curved_chemical, curved_dicing, curved_laminate, curved_radial, dicing, geodesic_pattern
 from .chart import Chart, chart, insert_point
 from .curved_shards import pane_volume, shards_on_surface
 from .errors import FractureError
-from .faces import merge_slivers, split
 from .flatten import flatten
 from .glass_type import DUCTILE_ELONGATION, GlassType
 from .laminate import concat_shards
 from .model import check_impactor
 from .parameters import derive
-from .pattern import pattern
 from .surface import PaneSolid, Surface
 
 #: How far off the mid-surface (in thicknesses) a contact point may lie.
@@ -123,9 +121,10 @@ def run_curved(contact: CurvedContact, overrides: Mapping[str, float] | None = N
     The glass type picks the layout, as on flat panes: annealed, heat-strengthened and brittle polymer glass
     take the radial / concentric pattern in the impact's geodesic polar chart; tempered glass dices over the
     whole surface (:mod:`.curved_dicing`); a laminate breaks ply by ply on each ply's offset surface
-    (:mod:`.curved_laminate`); a ductile polymer stays whole. Chemically strengthened glass still takes the
-    radial pattern here (said in the notes). The breaking threshold is that of a flat plate of the same
-    glass and thickness.
+    (:mod:`.curved_laminate`); chemically strengthened glass fragments over the whole surface with the flat
+    pane's exponential areas (:mod:`.curved_chemical`); a ductile polymer stays whole. Annealed glass adds its
+    comminution zone round the impact (:mod:`.curved_radial`). The breaking threshold is that of a flat plate
+    of the same glass and thickness.
     """
     from .laminate import empty_shards, ply_thickness
     from .pattern import CrackPattern
@@ -183,15 +182,18 @@ def run_curved(contact: CurvedContact, overrides: Mapping[str, float] | None = N
         if estimate > limit:
             raise FractureError(f"predicted {estimate:.0f} shards (tempered, n50 = {params['n50']:.4g} over "
                                 f"{surface.area():.4g} m^2 of surface) exceed max_shards = {int(limit)}")
+    elif kind == GlassType.CHEMICALLY_STRENGTHENED and plies == 1:
+        estimate = surface.area() / params["fragment_area"]
+        if estimate > limit:
+            raise FractureError(f"predicted {estimate:.0f} shards (chemically strengthened, fragment_area = "
+                                f"{params['fragment_area']:.4g} m^2 over {surface.area():.4g} m^2 of surface) "
+                                f"exceed max_shards = {int(limit)}")
     else:
         estimate = predicted_shards(params) * plies
         if estimate > limit:
             raise FractureError(f"predicted {estimate:.0f} shards ({int(params['radials'])} radials x "
                                 f"{int(params['concentrics'])} concentrics{f' x {plies} plies' if plies > 1 else ''})"
                                 f" exceed max_shards = {int(limit)}")
-    if kind == GlassType.CHEMICALLY_STRENGTHENED:
-        notes.append("chemically strengthened glass on a curved pane: radial pattern used (its fragment "
-                     "tessellation is not laid out on surfaces yet)")
     t1 = time.perf_counter()
     seed = seed_of(contact)
     rho = material.density
@@ -230,36 +232,37 @@ def run_curved(contact: CurvedContact, overrides: Mapping[str, float] | None = N
         release = diced.release_time
         layout = CurvedLayout(diced.chart, side, solid_volume)
         check_volume = solid_volume
-    elif flat is not None and kind != GlassType.TEMPERED:
-        say(f"derived: {int(params['radials'])} radials, {int(params['concentrics'])} concentrics (curved pane, "
-            "cracks carried past the log map's chart)")
-        polar = pattern(geodesic_pattern.domain(layout_chart, reach), impact, params.values, seed)
-        edge = float(np.sqrt(np.median(surface.triangle_areas())))
-        cracks, carried_from = geodesic_pattern.carry(polar, layout_chart, flat, CARRY_SPACING * edge)
+    elif kind == GlassType.CHEMICALLY_STRENGTHENED:
+        rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(4)[3])
+        frag = curved_chemical.fragment(layout_chart, flat, params["fragment_area"], params["min_shard_area"], rng,
+                                        pane.id)
+        say(f"chemically strengthened curved pane: {len(frag.faces)} fragments")
+        notes += frag.notes
         t2 = time.perf_counter()
-        scale = float(np.median(curved_dicing._uv_area(flat) / surface.triangle_areas()))
-        faces = merge_slivers(split(flat.polygon, cracks), params["min_shard_area"] * scale)
-        shards = shards_on_surface(flat, faces, h, rho, pane.solid)
+        shards = shards_on_surface(frag.chart, frag.faces, h, rho, pane.solid)
+        cracks = CrackPattern([], np.zeros(0, np.uint8), frag.chart.uv[source], headings=np.zeros(0))
         patterns = [cracks]
         release = np.zeros(len(shards))
-        layout = CurvedLayout(flat, side, solid_volume, polar=polar, carried_from=carried_from)
+        layout = CurvedLayout(frag.chart, side, solid_volume)
         check_volume = solid_volume
     else:
-        say(f"derived: {int(params['radials'])} radials, {int(params['concentrics'])} concentrics (curved pane)")
-        if 0.0 < left_out < CARRY_MIN_SHARE:
+        carried = "cracks carried past the log map's chart" if flat is not None else "curved pane"
+        say(f"derived: {int(params['radials'])} radials, {int(params['concentrics'])} concentrics ({carried})")
+        if flat is None and 0.0 < left_out < CARRY_MIN_SHARE:
             notes.append(f"cracks stop at the cut locus of the impact's geodesic polar chart, which leaves out "
                          f"{100 * left_out:.2g} % of the glass (under {100 * CARRY_MIN_SHARE:g} %: not carried past)")
-        elif left_out > 0.0:
+        elif flat is None and left_out > 0.0:
             notes.append("cracks stop at the cut locus: the pane has no single flat chart (it is not disc-like, or "
                          "it is a long tube such as a bottle), so they are laid out in the impact's geodesic polar "
                          "chart only")
-        cracks = pattern(layout_chart.polygon, impact, params.values, seed)
+        edge = float(np.sqrt(np.median(surface.triangle_areas())))
+        radial = curved_radial.lay_out(layout_chart, flat, reach, params.values, seed, CARRY_SPACING * edge)
         t2 = time.perf_counter()
-        faces = merge_slivers(split(layout_chart.polygon, cracks), params["min_shard_area"])
-        shards = shards_on_surface(layout_chart, faces, h, rho, pane.solid)
+        shards = shards_on_surface(radial.chart, radial.faces, h, rho, pane.solid)
+        cracks = radial.cracks
         patterns = [cracks]
         release = np.zeros(len(shards))
-        layout = CurvedLayout(layout_chart, side, solid_volume)
+        layout = CurvedLayout(radial.chart, side, solid_volume, polar=radial.polar, carried_from=radial.carried_from)
         check_volume = solid_volume
     t3 = time.perf_counter()
     if len(shards) > limit:
