@@ -33,8 +33,10 @@ def pane_volume(surface: Surface, normals: np.ndarray, thickness: float) -> floa
 def shards_on_surface(layout: Chart, faces: np.ndarray, thickness: float, density: float,
                       solid: PaneSolid | None = None) -> Shards:
     """The curved prisms of chart ``faces`` (oriented polygons in uv, m), plus the surface beyond the chart."""
-    # -- overlay: node the faces' outlines with the chart triangles' edges, then polygonize the pieces
-    lines = np.concatenate([_unique_segments(faces), _interior_edges(layout)])
+    # -- overlay: a face in the interior of one chart triangle (a chip, most diced cells) is its own piece; the
+    # others' outlines are noded with the chart triangles' edges and polygonized into pieces
+    alone, alone_tri = _in_one_triangle(layout, faces)
+    lines = np.concatenate([_unique_segments(faces[~alone]), _interior_edges(layout)])
     pieces = shapely.get_parts(shapely.polygonize(shapely.get_parts(shapely.union_all(lines))))
     probe = shapely.point_on_surface(pieces)
     face_tree = shapely.STRtree(faces)
@@ -42,8 +44,13 @@ def shards_on_surface(layout: Chart, faces: np.ndarray, thickness: float, densit
     piece_face = np.full(len(pieces), -1, np.int64)
     piece_face[p_idx] = f_idx
     keep = piece_face >= 0
+    keep[keep] = ~alone[piece_face[keep]]              # the region of faces alone in a triangle: those faces
     pieces, probe, piece_face = pieces[keep], probe[keep], piece_face[keep]
     piece_tri = layout.locate(shapely.get_coordinates(probe))
+    whole = np.nonzero(alone)[0]
+    pieces = np.concatenate([pieces, faces[whole]])
+    piece_face = np.concatenate([piece_face, whole])
+    piece_tri = np.concatenate([piece_tri, alone_tri[whole]])
     # -- piece rings: global vertices by exact chart coordinates
     rings, ring_piece = shapely.get_rings(pieces, return_index=True)
     xy, ring_of = shapely.get_coordinates(rings, return_index=True)
@@ -94,6 +101,23 @@ def shards_on_surface(layout: Chart, faces: np.ndarray, thickness: float, densit
         return out
 
     return cut_shards(g_points, g_normals, thickness, cap, owner, n_faces + extra_shards, rim_edge, density, solid)
+
+
+def _in_one_triangle(layout: Chart, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(n,) bool: the face lies in the interior of one chart triangle (no point on its edges), and that triangle.
+
+    Noding such a face's outline with the triangle edges changes nothing, nor does noding its neighbours'
+    (their common edges lie inside the triangle, and no corner of it lies on them).
+    """
+    ids = np.nonzero(layout.inside)[0]
+    triangles = shapely.polygons(layout.uv[layout.surface.triangles[ids]])
+    f_idx, t_idx = shapely.STRtree(triangles).query(faces, predicate="within")
+    ok = shapely.contains_properly(triangles[t_idx], faces[f_idx])
+    alone = np.zeros(len(faces), bool)
+    tri = np.full(len(faces), -1, np.int64)
+    alone[f_idx[ok]] = True
+    tri[f_idx[ok]] = ids[t_idx[ok]]
+    return alone, tri
 
 
 def _tol(layout: Chart) -> float:
