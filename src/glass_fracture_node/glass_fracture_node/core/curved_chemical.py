@@ -29,6 +29,12 @@ from .flatten import flatten
 from .curved_radial import chart_area
 
 
+#: The chart's area scale (5th to 95th percentile over its triangles) may vary this much before a note says the
+#: fragments follow the law only roughly (measured: 1.0 on a cylinder section, 1.03 on a doubly curved cover
+#: glass, where the areas pass the flat tests; 300 on a lamp globe, where they do not).
+SCALE_SPREAD = 2.0
+
+
 @dataclasses.dataclass
 class FragmentLayout:
     """The fragments of a chemically strengthened curved pane: polygons in ``chart``, and notes."""
@@ -54,6 +60,11 @@ def fragment(log_chart: Chart, flat: Chart | None, mean_area: float, min_area: f
     tris = layout.surface.triangles[inside]
     glass_per_chart = layout.surface.triangle_areas()[inside] / np.maximum(chart_area(layout)[inside], 1e-300)
     nearest = cKDTree(layout.uv[tris].mean(axis=1))
+    low, high = np.percentile(glass_per_chart, [5, 95])
+    if high > SCALE_SPREAD * low:
+        notes.append(f"chemically strengthened curved pane: the chart's area scale varies {high / low:.3g}-fold over "
+                     f"the glass (over {SCALE_SPREAD:g}: a nearly closed shell); straight cracks in it are far from "
+                     "geodesics there and the fragment areas follow the exponential law only roughly")
 
     def on_glass(pieces: np.ndarray) -> np.ndarray:
         """Each piece's area on the glass (m^2): its chart area times the area scale of the chart triangle
