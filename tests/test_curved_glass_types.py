@@ -145,7 +145,7 @@ def test_curved_chemically_strengthened_fragments_are_exponential(chem_panes, na
     """Dawara & Viswanathan (2026): the cumulative fragment-area distribution is exponential (areas on the glass)."""
     result = chem_panes[name, speed]
     assert result.parameters.glass_type == GlassType.CHEMICALLY_STRENGTHENED
-    assert not any("radial pattern used" in note for note in result.notes)
+    assert not any("radial pattern used" in note or "only roughly" in note for note in result.notes)
     assert len(result.pattern.polylines) == 0                       # fragments, not a radial star
     area = result.shards.area
     x = area / area.mean()
