@@ -82,10 +82,12 @@ def test_the_curved_comminution_zone_is_a_geodesic_disc_of_chips_as_on_the_flat_
     assert 0.5 * H * H < np.median(shards.area[core]) < 2.0 * H * H    # chips of the thickness at the impact
     assert np.median(shards.area[chips & (d > 0.75 * radius)]) > 3.0 * np.median(shards.area[core])
     assert np.median(shards.area[d > radius + 0.02]) > 5.0 * np.median(shards.area[chips])
-    # the zone's radius is the flat pane's for the same glass, pane and impact, to the patterns' differences
+    # the zone's radius and the shard count are the flat pane's for the same glass, pane and impact (7 % and 3 %
+    # measured: the patterns differ by their random walks)
     flat = run(Contact(Pane(square(1.0), [], H, LIBRARY.get_preset("annealed_soda_lime")), np.array([0.07, 0.04]),
                        np.array([0.0, 0.0, -10.0]), BALL_MASS, BALL_RADIUS, seed=1), BREAKS)
-    assert radius == pytest.approx(flat.pattern.crush_radius, rel=0.3)
+    assert radius == pytest.approx(flat.pattern.crush_radius, rel=0.15)
+    assert len(shards) == pytest.approx(len(flat.shards), rel=0.1)
 
 
 def test_the_curved_comminution_zone_is_deterministic_and_either_side():
