@@ -65,7 +65,7 @@ def test_a_closed_solid_from_a_file_breaks_in_the_world_into_shards_that_fill_it
         report = world.swap(contact, shards)
         assert report.momentum_error < 1e-6
         highest = report.energy_available
-        while world.time < 1.0:
+        while world.time < 1.5:                  # the comminution zone's 3 mm chips bounce till about 1.2 s
             world.step()
             highest = max(highest, world.energy())
         assert highest <= 1.01 * report.energy_available
