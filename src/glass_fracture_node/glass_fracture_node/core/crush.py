@@ -36,6 +36,9 @@ CRUSH_SHARE = 2.5
 #: Jitter of the chip seeds: angular, as a fraction of the spacing along a ring, and radial, of the ring width.
 ANGLE_JITTER = 0.3
 RADIAL_JITTER = 0.15
+#: Corners of the chips and of the pieces outside that lie within this share of the zone's radius of its rim are
+#: on the rim (a crossing computed in rounding lies about 1e-16 of the radius off it).
+RIM_SNAP = 1e-10
 
 
 def _density_integral(growth: float) -> float:
@@ -136,7 +139,31 @@ def comminute(polygon: shapely.Polygon, faces: np.ndarray, impact: np.ndarray, s
         rim = radius * math.cos(math.pi / (4 * segments)) - np.hypot(*(inside - impact).T)
         xy, ring_of, ring_shard, _, _ = tessellate(part, inside, min_area, rim if whole else None)
         chips.append(_polygons(xy, ring_of, ring_shard))
-    return np.concatenate([faces[~cut], outside, *chips]), radius
+    chips = np.concatenate(chips) if chips else np.zeros(0, object)
+    outside, chips = share_rim(disc.exterior, outside, chips, RIM_SNAP * radius)
+    return np.concatenate([faces[~cut], outside, chips]), radius
+
+
+def share_rim(rim: shapely.LinearRing, outside: np.ndarray, chips: np.ndarray, tol: float
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """The pieces outside the zone and its chips with each other's corners on the zone's ``rim`` inserted into
+    their own outlines (within ``tol`` m): the crack pattern's crossings of the rim end on a chip's edge, the
+    chips' corners on the rim on an outside piece's edge, each a T-junction (off the other's edge by rounding)
+    until both sides carry it. Then neighbours across the rim share their vertices, as neighbours elsewhere do.
+    """
+    if len(outside) == 0 or len(chips) == 0:
+        return outside, chips
+    shapely.prepare(rim)
+
+    def on_rim(geoms: np.ndarray) -> np.ndarray:
+        xy = shapely.get_coordinates(geoms)
+        return xy[shapely.dwithin(rim, shapely.points(xy), tol)]
+
+    at_rim = shapely.dwithin(chips, rim, tol)
+    from_outside, from_chips = on_rim(outside), on_rim(chips[at_rim])
+    chips = chips.copy()
+    chips[at_rim] = shapely.snap(chips[at_rim], shapely.multipoints(from_outside), tol)
+    return shapely.snap(outside, shapely.multipoints(from_chips), tol), chips
 
 
 def _polygons(xy: np.ndarray, ring_of: np.ndarray, ring_shard: np.ndarray) -> np.ndarray:

@@ -13,6 +13,7 @@ import mapbox_earcut
 import numpy as np
 import shapely
 
+from . import clip
 from .caps import cap_triangles, ccw, unique_rows
 from .chart import Chart, _component, _triangle_adjacency
 from .cut import shards as cut_shards
@@ -33,44 +34,41 @@ def pane_volume(surface: Surface, normals: np.ndarray, thickness: float) -> floa
 def shards_on_surface(layout: Chart, faces: np.ndarray, thickness: float, density: float,
                       solid: PaneSolid | None = None) -> Shards:
     """The curved prisms of chart ``faces`` (oriented polygons in uv, m), plus the surface beyond the chart."""
-    # -- overlay: a face in the interior of one chart triangle (a chip, most diced cells) is its own piece; the
-    # others' outlines are noded with the chart triangles' edges and polygonized into pieces
-    alone, alone_tri = _in_one_triangle(layout, faces)
-    lines = np.concatenate([_unique_segments(faces[~alone]), _interior_edges(layout)])
-    pieces = shapely.get_parts(shapely.polygonize(shapely.get_parts(shapely.union_all(lines))))
-    probe = shapely.point_on_surface(pieces)
-    face_tree = shapely.STRtree(faces)
-    p_idx, f_idx = face_tree.query(probe, predicate="within")
-    piece_face = np.full(len(pieces), -1, np.int64)
-    piece_face[p_idx] = f_idx
-    keep = piece_face >= 0
-    keep[keep] = ~alone[piece_face[keep]]              # the region of faces alone in a triangle: those faces
-    pieces, probe, piece_face = pieces[keep], probe[keep], piece_face[keep]
-    piece_tri = layout.locate(shapely.get_coordinates(probe))
+    # -- overlay: a face in the interior of one chart triangle (a chip, most diced cells) is its own piece; a
+    # convex face inside the chart is clipped against its triangles in numpy (:mod:`.clip`); the others'
+    # outlines are noded with the chart triangles' edges and polygonized into pieces
+    alone, alone_tri, fast_xy, fast_count, fast_face, fast_tri = _fast_pieces(layout, faces)
+    geos = ~alone
+    geos[fast_face] = False
+    pieces, piece_face, piece_tri = _noded_pieces(layout, faces, geos)
     whole = np.nonzero(alone)[0]
     pieces = np.concatenate([pieces, faces[whole]])
-    piece_face = np.concatenate([piece_face, whole])
-    piece_tri = np.concatenate([piece_tri, alone_tri[whole]])
-    # -- piece rings: global vertices by exact chart coordinates
+    piece_face = np.concatenate([piece_face, whole, fast_face])
+    piece_tri = np.concatenate([piece_tri, alone_tri[whole], fast_tri])
+    # -- piece rings, packed (the clipped pieces' one ring each last): global vertices by exact chart coordinates
     rings, ring_piece = shapely.get_rings(pieces, return_index=True)
     xy, ring_of = shapely.get_coordinates(rings, return_index=True)
     last = np.r_[ring_of[1:] != ring_of[:-1], True]
-    xy, ring_of = xy[~last], ring_of[~last]
+    n_rings = len(rings) + len(fast_count)
+    xy = np.concatenate([xy[~last], fast_xy])
+    ring_of = np.concatenate([ring_of[~last], np.repeat(np.arange(len(rings), n_rings), fast_count)])
+    ring_piece = np.concatenate([ring_piece, len(pieces) + np.arange(len(fast_count))])
+    n_pieces = len(pieces) + len(fast_count)
     uniq, gid, _count = unique_rows(xy)
     vertex_tri = np.empty(len(uniq), np.int64)
     vertex_tri[gid] = piece_tri[ring_piece[ring_of]]
     points, normals = layout.lift(uniq, vertex_tri)
     # -- cap triangles: a fan for every convex one-ring piece (most of them), earcut for the rest
-    ring_counts = np.bincount(ring_of, minlength=len(rings))
+    ring_counts = np.bincount(ring_of, minlength=n_rings)
     ring_end = np.cumsum(ring_counts)
-    piece_ring_bounds = np.searchsorted(ring_piece, np.arange(len(pieces) + 1))
+    piece_ring_bounds = np.searchsorted(ring_piece, np.arange(n_pieces + 1))
     xy_c = np.ascontiguousarray(xy)
     local, tri_piece = cap_triangles(xy_c, ring_counts, ring_end, piece_ring_bounds)
     # a fan or an earcut call winds all its triangles alike: the sign of a piece's summed area is robust where a
     # near-degenerate triangle's own sign is not
     a, b, c = xy_c[local[:, 0]], xy_c[local[:, 1]], xy_c[local[:, 2]]
     signed = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
-    flip = (np.bincount(tri_piece, weights=signed, minlength=len(pieces)) < 0)[tri_piece]
+    flip = (np.bincount(tri_piece, weights=signed, minlength=n_pieces) < 0)[tri_piece]
     local[flip] = local[flip][:, ::-1]
     cap = gid[local]
     owner = piece_face[tri_piece]
@@ -103,21 +101,64 @@ def shards_on_surface(layout: Chart, faces: np.ndarray, thickness: float, densit
     return cut_shards(g_points, g_normals, thickness, cap, owner, n_faces + extra_shards, rim_edge, density, solid)
 
 
-def _in_one_triangle(layout: Chart, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(n,) bool: the face lies in the interior of one chart triangle (no point on its edges), and that triangle.
+def _fast_pieces(layout: Chart, faces: np.ndarray):
+    """The faces that need no GEOS noding, and their pieces: (alone (n,) bool, alone's triangle (n,), clipped
+    pieces' xy (M, 2) packed open rings, their vertex counts, faces and chart triangles).
 
-    Noding such a face's outline with the triangle edges changes nothing, nor does noding its neighbours'
-    (their common edges lie inside the triangle, and no corner of it lies on them).
+    A face in the interior of one chart triangle (no point on its edges) is its own piece: noding its outline
+    with the triangle edges changes nothing, nor does noding its neighbours' (their common edges lie inside the
+    triangle, and no corner of it lies on them). A convex face in the chart's interior is clipped against the
+    chart triangles its box meets (:mod:`.clip`).
     """
     ids = np.nonzero(layout.inside)[0]
-    triangles = shapely.polygons(layout.uv[layout.surface.triangles[ids]])
-    f_idx, t_idx = shapely.STRtree(triangles).query(faces, predicate="within")
+    corners = layout.uv[layout.surface.triangles[ids]]                  # counter-clockwise (unfolded chart)
+    triangles = shapely.polygons(corners)
+    tree = shapely.STRtree(triangles)
+    f_idx, t_idx = tree.query(faces, predicate="within")
     ok = shapely.contains_properly(triangles[t_idx], faces[f_idx])
     alone = np.zeros(len(faces), bool)
     tri = np.full(len(faces), -1, np.int64)
     alone[f_idx[ok]] = True
     tri[f_idx[ok]] = ids[t_idx[ok]]
-    return alone, tri
+    nothing = np.zeros((0, 2)), np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64)
+    sub = np.nonzero(~alone)[0]
+    if len(sub):
+        shapely.prepare(layout.polygon)
+        holes = shapely.get_num_interior_rings(faces[sub]) > 0
+        sub = sub[shapely.contains_properly(layout.polygon, faces[sub]) & ~holes]
+    if len(sub) == 0:
+        return alone, tri, *nothing
+    xy, ring_of = shapely.get_coordinates(shapely.get_exterior_ring(faces[sub]), return_index=True)
+    last = np.r_[ring_of[1:] != ring_of[:-1], True]
+    xy, ring_of = xy[~last], ring_of[~last]
+    start, count = clip.packed_rings(xy, ring_of, len(sub))
+    convex, order = clip.convex_ccw(xy, start, count)
+    convex_ids = np.nonzero(convex)[0]
+    if len(convex_ids) == 0:
+        return alone, tri, *nothing
+    pf, pt = tree.query(faces[sub[convex_ids]])
+    pair_face = convex_ids[pf]
+    order_pairs = np.lexsort((pt, pair_face))
+    pair_face, pt = pair_face[order_pairs], pt[order_pairs]
+    pxy, pcount, ppair, _ok = clip.clip(xy[order], start, count, corners, pair_face, pt, shapely.area(faces[sub]))
+    return alone, tri, pxy, pcount, sub[pair_face[ppair]], ids[pt[ppair]]
+
+
+def _noded_pieces(layout: Chart, faces: np.ndarray, mask: np.ndarray):
+    """The pieces of the faces in ``mask`` (shapely Polygons), their faces and chart triangles: the faces'
+    outlines noded with the edges of the chart triangles their boxes meet, polygonized."""
+    sel = np.nonzero(mask)[0]
+    if len(sel) == 0:
+        return np.zeros(0, object), np.zeros(0, np.int64), np.zeros(0, np.int64)
+    lines = np.concatenate([_unique_segments(faces[sel]), _interior_edges(layout, faces[sel])])
+    pieces = shapely.get_parts(shapely.polygonize(shapely.get_parts(shapely.union_all(lines))))
+    probe = shapely.point_on_surface(pieces)
+    p_idx, f_idx = shapely.STRtree(faces[sel]).query(probe, predicate="within")
+    piece_face = np.full(len(pieces), -1, np.int64)
+    piece_face[p_idx] = sel[f_idx]
+    keep = piece_face >= 0
+    pieces, probe, piece_face = pieces[keep], probe[keep], piece_face[keep]
+    return pieces, piece_face, layout.locate(shapely.get_coordinates(probe))
 
 
 def _tol(layout: Chart) -> float:
@@ -226,17 +267,22 @@ def beyond_pieces(layout: Chart, adjacency=None) -> list[np.ndarray]:
     return pieces
 
 
-def _interior_edges(layout: Chart) -> np.ndarray:
-    """The chart triangles' edges inside the chart, as 2-point linestrings in uv.
+def _interior_edges(layout: Chart, near: np.ndarray | None = None) -> np.ndarray:
+    """The chart triangles' edges inside the chart, as 2-point linestrings in uv; with ``near`` (Polygons) only
+    those of triangles whose boxes meet one of them.
 
     The chart's own outline is left to the faces' outlines: a crack's end noded onto it lies on it only to
     rounding, and a second copy of the outline would cut a zero-width sliver there.
     """
     tris = layout.surface.triangles[layout.inside]
     edges = np.sort(np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]]), axis=1)
-    uniq, _inverse, count = unique_rows(edges)
-    inner = uniq[count == 2]
-    return shapely.linestrings(layout.uv[inner])
+    uniq, inverse, count = unique_rows(edges)
+    inner = count == 2
+    if near is not None:
+        used = np.zeros(len(tris), bool)
+        used[shapely.STRtree(shapely.polygons(layout.uv[tris])).query(near)[1]] = True
+        inner &= np.bincount(inverse, weights=np.tile(used, 3), minlength=len(uniq)) > 0
+    return shapely.linestrings(layout.uv[uniq[inner]])
 
 
 def _unique_segments(faces: np.ndarray) -> np.ndarray:

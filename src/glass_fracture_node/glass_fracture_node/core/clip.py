@@ -1,0 +1,119 @@
+"""Convex faces clipped against chart triangles in numpy: the curved overlay's fast path. Chart coordinates, m.
+
+A convex face (a comminution chip, most diced cells) meets a chart triangle in one convex piece, whose corners
+are the face's corners inside the triangle, the triangle's corners inside the face and the crossings of their
+edges. Every side test and crossing is computed from its segments in a canonical order (lexicographically
+smaller end first), so that the two faces along a crack and the two triangles along a mesh edge see the same
+signs and the same crossing points, bit for bit: the pieces of a face share their vertices exactly, as they
+would after GEOS noding. The corners are ordered by angle about their mean (the piece is convex).
+
+A face whose pieces do not add up to its area (to 1e-9 relative, e.g. a near-degenerate crossing) is left to
+the caller's GEOS overlay.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: A face is convex when no corner turns against its winding by more than this sine.
+CONVEX_SINE = 1e-9
+#: Pieces of a face must add up to its area within this share of it.
+AREA_TOL = 1e-9
+
+
+def packed_rings(xy: np.ndarray, ring_of: np.ndarray, n_rings: int):
+    """(start, count) of open rings packed in ``xy`` by ``ring_of`` (sorted)."""
+    count = np.bincount(ring_of, minlength=n_rings)
+    return np.cumsum(count) - count, count
+
+
+def convex_ccw(xy: np.ndarray, start: np.ndarray, count: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(convex (R,) bool, order (N,) index into ``xy`` winding every ring counter-clockwise) of packed open rings."""
+    ring = np.repeat(np.arange(len(count)), count)
+    pos = np.arange(len(xy)) - start[ring]
+    nxt = start[ring] + (pos + 1) % count[ring]
+    cross_ = xy[:, 0] * xy[nxt, 1] - xy[nxt, 0] * xy[:, 1]
+    ccw = np.bincount(ring, weights=cross_, minlength=len(count)) > 0
+    order = np.where(ccw[ring], np.arange(len(xy)), start[ring] + count[ring] - 1 - pos)
+    p = xy[order]
+    e = p[start[ring] + (pos + 1) % count[ring]] - p
+    e_next = e[start[ring] + (pos + 1) % count[ring]]
+    turn = e[:, 0] * e_next[:, 1] - e[:, 1] * e_next[:, 0]
+    sine = turn / np.maximum(np.linalg.norm(e, axis=1) * np.linalg.norm(e_next, axis=1), 1e-300)
+    against = np.bincount(ring, weights=sine < -CONVEX_SINE, minlength=len(count))
+    return (against == 0) & (count >= 3), order
+
+
+def _side(a: np.ndarray, b: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Twice the signed area of (a, b, v): > 0 when v is left of a -> b, computed with the segment's ends in
+    lexicographic order (so b -> a gives exactly the negated value)."""
+    swap = (a[..., 0] > b[..., 0]) | ((a[..., 0] == b[..., 0]) & (a[..., 1] > b[..., 1]))
+    lo = np.where(swap[..., None], b, a)
+    hi = np.where(swap[..., None], a, b)
+    s = (hi[..., 0] - lo[..., 0]) * (v[..., 1] - lo[..., 1]) - (hi[..., 1] - lo[..., 1]) * (v[..., 0] - lo[..., 0])
+    return np.where(swap, -s, s)
+
+
+def _canonical(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    swap = (a[:, 0] > b[:, 0]) | ((a[:, 0] == b[:, 0]) & (a[:, 1] > b[:, 1]))
+    return np.where(swap[:, None], b, a), np.where(swap[:, None], a, b)
+
+
+def clip(xy: np.ndarray, start: np.ndarray, count: np.ndarray, triangles: np.ndarray, pair_face: np.ndarray,
+         pair_tri: np.ndarray, face_area: np.ndarray):
+    """The pieces of convex counter-clockwise faces (open rings packed in ``xy`` at ``start``, ``count``) in the
+    counter-clockwise ``triangles`` (T, 3, 2) of the candidate pairs (``pair_face``, ``pair_tri``), which must
+    hold every triangle a face meets.
+
+    Returns (piece xy (M, 2) counter-clockwise open rings, piece vertex counts (P,), piece pair (P,),
+    ok (F,) bool: the face's pieces add up to ``face_area``).
+    """
+    n = count[pair_face]
+    k_pairs = len(pair_face)
+    vk = np.repeat(np.arange(k_pairs), n)                               # the pair of each (pair, face corner)
+    block = np.cumsum(n) - n
+    j = np.arange(len(vk)) - block[vk]
+    nxt = block[vk] + (j + 1) % n[vk]
+    p = xy[start[pair_face][vk] + j]
+    q = p[nxt]
+    corners = triangles[pair_tri]                                       # (K, 3, 2)
+    cv = corners[vk]                                                    # (V, 3, 2)
+    # face corners against the triangle's edges, triangle corners against the face's edges
+    s = np.stack([_side(cv[:, k], cv[:, (k + 1) % 3], p) for k in range(3)], axis=1)          # (V, 3)
+    o = np.stack([_side(p, q, cv[:, k]) for k in range(3)], axis=1)                            # (V, 3)
+    in_face = np.stack([np.bincount(vk, weights=o[:, k] < 0, minlength=k_pairs) == 0 for k in range(3)], axis=1)
+    got_xy = [p[np.all(s >= 0, axis=1)], corners[in_face]]
+    got_pair = [vk[np.all(s >= 0, axis=1)], np.nonzero(in_face)[0]]
+    sign_s, sign_o = np.sign(s), np.sign(o)
+    for k in range(3):
+        hit = np.nonzero((sign_s[:, k] * sign_s[nxt, k] < 0) & (sign_o[:, k] * sign_o[:, (k + 1) % 3] < 0))[0]
+        if len(hit) == 0:
+            continue
+        big_p, big_q = _canonical(p[hit], q[hit])
+        big_a, big_b = _canonical(cv[hit, k], cv[hit, (k + 1) % 3])
+        d, e = big_q - big_p, big_b - big_a
+        t = ((big_a[:, 0] - big_p[:, 0]) * e[:, 1] - (big_a[:, 1] - big_p[:, 1]) * e[:, 0]) / (
+            d[:, 0] * e[:, 1] - d[:, 1] * e[:, 0])
+        got_xy.append(big_p + t[:, None] * d)
+        got_pair.append(vk[hit])
+    pts, pair = np.concatenate(got_xy), np.concatenate(got_pair)
+    # one copy of each point per pair, then each pair's points by angle about their mean
+    order = np.lexsort((pts[:, 1], pts[:, 0], pair))
+    pts, pair = pts[order], pair[order]
+    new = np.r_[True, (pair[1:] != pair[:-1]) | np.any(pts[1:] != pts[:-1], axis=1)]
+    pts, pair = pts[new], pair[new]
+    m = np.bincount(pair, minlength=k_pairs)
+    centre = np.stack([np.bincount(pair, weights=pts[:, i], minlength=k_pairs) for i in range(2)], axis=1)
+    centre /= np.maximum(m, 1)[:, None]
+    rel = pts - centre[pair]
+    order = np.lexsort((np.arctan2(rel[:, 1], rel[:, 0]), pair))
+    pts, pair, rel = pts[order], pair[order], rel[order]
+    first = np.cumsum(m) - m
+    nxt = first[pair] + (np.arange(len(pair)) - first[pair] + 1) % m[pair]
+    area = 0.5 * np.bincount(pair, weights=rel[:, 0] * rel[nxt, 1] - rel[nxt, 0] * rel[:, 1], minlength=k_pairs)
+    keep = (m >= 3) & (area > 0.0)
+    total = np.bincount(pair_face[keep], weights=area[keep], minlength=len(count))
+    ok = np.abs(total - face_area) <= AREA_TOL * face_area
+    keep &= ok[pair_face]
+    take = keep[pair]
+    return pts[take], m[keep], np.nonzero(keep)[0], ok
