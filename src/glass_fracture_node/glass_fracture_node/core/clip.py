@@ -44,19 +44,17 @@ def convex_ccw(xy: np.ndarray, start: np.ndarray, count: np.ndarray) -> tuple[np
     return (against == 0) & (count >= 3), order
 
 
-def _side(a: np.ndarray, b: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Twice the signed area of (a, b, v): > 0 when v is left of a -> b, computed with the segment's ends in
-    lexicographic order (so b -> a gives exactly the negated value)."""
+def _canonical(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Segments a -> b as (lexicographically smaller end, the other, +1 or -1 for a -> b as given)."""
     swap = (a[..., 0] > b[..., 0]) | ((a[..., 0] == b[..., 0]) & (a[..., 1] > b[..., 1]))
-    lo = np.where(swap[..., None], b, a)
-    hi = np.where(swap[..., None], a, b)
-    s = (hi[..., 0] - lo[..., 0]) * (v[..., 1] - lo[..., 1]) - (hi[..., 1] - lo[..., 1]) * (v[..., 0] - lo[..., 0])
-    return np.where(swap, -s, s)
+    return np.where(swap[..., None], b, a), np.where(swap[..., None], a, b), np.where(swap, -1.0, 1.0)
 
 
-def _canonical(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    swap = (a[:, 0] > b[:, 0]) | ((a[:, 0] == b[:, 0]) & (a[:, 1] > b[:, 1]))
-    return np.where(swap[:, None], b, a), np.where(swap[:, None], a, b)
+def _side(lo: np.ndarray, hi: np.ndarray, sign: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Twice the signed area of (a, b, v) for the segment a -> b given canonically (see :func:`_canonical`):
+    > 0 when v is left of a -> b, and b -> a gives exactly the negated value."""
+    return sign * ((hi[..., 0] - lo[..., 0]) * (v[..., 1] - lo[..., 1])
+                   - (hi[..., 1] - lo[..., 1]) * (v[..., 0] - lo[..., 0]))
 
 
 def clip(xy: np.ndarray, start: np.ndarray, count: np.ndarray, triangles: np.ndarray, pair_face: np.ndarray,
@@ -68,29 +66,34 @@ def clip(xy: np.ndarray, start: np.ndarray, count: np.ndarray, triangles: np.nda
     Returns (piece xy (M, 2) counter-clockwise open rings, piece vertex counts (P,), piece pair (P,),
     ok (F,) bool: the face's pieces add up to ``face_area``).
     """
+    ring = np.repeat(np.arange(len(count)), count)
+    f_lo, f_hi, f_sign = _canonical(xy, xy[start[ring] + (np.arange(len(xy)) - start[ring] + 1) % count[ring]])
+    t_lo, t_hi, t_sign = _canonical(triangles, triangles[:, [1, 2, 0]])              # (T, 3, 2), (T, 3)
     n = count[pair_face]
     k_pairs = len(pair_face)
     vk = np.repeat(np.arange(k_pairs), n)                               # the pair of each (pair, face corner)
     block = np.cumsum(n) - n
     j = np.arange(len(vk)) - block[vk]
     nxt = block[vk] + (j + 1) % n[vk]
-    p = xy[start[pair_face][vk] + j]
-    q = p[nxt]
+    g = start[pair_face][vk] + j                                        # the corner in ``xy``
+    p = xy[g]
+    tv = pair_tri[vk]
     corners = triangles[pair_tri]                                       # (K, 3, 2)
-    cv = corners[vk]                                                    # (V, 3, 2)
+    cv = triangles[tv]                                                  # (V, 3, 2)
     # face corners against the triangle's edges, triangle corners against the face's edges
-    s = np.stack([_side(cv[:, k], cv[:, (k + 1) % 3], p) for k in range(3)], axis=1)          # (V, 3)
-    o = np.stack([_side(p, q, cv[:, k]) for k in range(3)], axis=1)                            # (V, 3)
+    s = _side(t_lo[tv], t_hi[tv], t_sign[tv], p[:, None, :])                                   # (V, 3)
+    o = _side(f_lo[g][:, None, :], f_hi[g][:, None, :], f_sign[g][:, None], cv)                # (V, 3)
     in_face = np.stack([np.bincount(vk, weights=o[:, k] < 0, minlength=k_pairs) == 0 for k in range(3)], axis=1)
-    got_xy = [p[np.all(s >= 0, axis=1)], corners[in_face]]
-    got_pair = [vk[np.all(s >= 0, axis=1)], np.nonzero(in_face)[0]]
+    in_tri = np.all(s >= 0, axis=1)
+    got_xy = [p[in_tri], corners[in_face]]
+    got_pair = [vk[in_tri], np.nonzero(in_face)[0]]
     sign_s, sign_o = np.sign(s), np.sign(o)
     for k in range(3):
         hit = np.nonzero((sign_s[:, k] * sign_s[nxt, k] < 0) & (sign_o[:, k] * sign_o[:, (k + 1) % 3] < 0))[0]
         if len(hit) == 0:
             continue
-        big_p, big_q = _canonical(p[hit], q[hit])
-        big_a, big_b = _canonical(cv[hit, k], cv[hit, (k + 1) % 3])
+        big_p, big_q = f_lo[g[hit]], f_hi[g[hit]]
+        big_a, big_b = t_lo[tv[hit], k], t_hi[tv[hit], k]
         d, e = big_q - big_p, big_b - big_a
         t = ((big_a[:, 0] - big_p[:, 0]) * e[:, 1] - (big_a[:, 1] - big_p[:, 1]) * e[:, 0]) / (
             d[:, 0] * e[:, 1] - d[:, 1] * e[:, 0])

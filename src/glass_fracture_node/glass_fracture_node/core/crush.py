@@ -140,27 +140,31 @@ def comminute(polygon: shapely.Polygon, faces: np.ndarray, impact: np.ndarray, s
         xy, ring_of, ring_shard, _, _ = tessellate(part, inside, min_area, rim if whole else None)
         chips.append(_polygons(xy, ring_of, ring_shard))
     chips = np.concatenate(chips) if chips else np.zeros(0, object)
-    outside, chips = share_rim(disc.exterior, outside, chips, RIM_SNAP * radius)
+    outside, chips = share_rim(disc.exterior, impact, radius * math.cos(math.pi / (4 * segments)), outside, chips,
+                               RIM_SNAP * radius)
     return np.concatenate([faces[~cut], outside, chips]), radius
 
 
-def share_rim(rim: shapely.LinearRing, outside: np.ndarray, chips: np.ndarray, tol: float
-              ) -> tuple[np.ndarray, np.ndarray]:
+def share_rim(rim: shapely.LinearRing, centre: np.ndarray, inner: float, outside: np.ndarray, chips: np.ndarray,
+              tol: float) -> tuple[np.ndarray, np.ndarray]:
     """The pieces outside the zone and its chips with each other's corners on the zone's ``rim`` inserted into
     their own outlines (within ``tol`` m): the crack pattern's crossings of the rim end on a chip's edge, the
     chips' corners on the rim on an outside piece's edge, each a T-junction (off the other's edge by rounding)
     until both sides carry it. Then neighbours across the rim share their vertices, as neighbours elsewhere do.
+    ``centre``, ``inner``: the rim's centre and its inscribed radius (m); nearer corners are not on it.
     """
     if len(outside) == 0 or len(chips) == 0:
         return outside, chips
     shapely.prepare(rim)
 
-    def on_rim(geoms: np.ndarray) -> np.ndarray:
-        xy = shapely.get_coordinates(geoms)
-        return xy[shapely.dwithin(rim, shapely.points(xy), tol)]
+    def on_rim(geoms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        xy, of = shapely.get_coordinates(geoms, return_index=True)
+        far = np.nonzero(np.hypot(*(xy - centre).T) >= inner - tol)[0]
+        far = far[shapely.dwithin(rim, shapely.points(xy[far]), tol)]
+        return xy[far], np.unique(of[far])
 
-    at_rim = shapely.dwithin(chips, rim, tol)
-    from_outside, from_chips = on_rim(outside), on_rim(chips[at_rim])
+    from_outside, _ = on_rim(outside)
+    from_chips, at_rim = on_rim(chips)
     chips = chips.copy()
     chips[at_rim] = shapely.snap(chips[at_rim], shapely.multipoints(from_outside), tol)
     return shapely.snap(outside, shapely.multipoints(from_chips), tol), chips
