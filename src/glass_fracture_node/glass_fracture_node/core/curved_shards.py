@@ -37,6 +37,7 @@ def shards_on_surface(layout: Chart, faces: np.ndarray, thickness: float, densit
     # -- overlay: a face in the interior of one chart triangle (a chip, most diced cells) is its own piece; a
     # convex face inside the chart is clipped against its triangles in numpy (:mod:`.clip`); the others'
     # outlines are noded with the chart triangles' edges and polygonized into pieces
+    faces = conform(faces, layout.polygon, _tol(layout))
     alone, alone_tri, fast_xy, fast_count, fast_face, fast_tri = _fast_pieces(layout, faces)
     geos = ~alone
     geos[fast_face] = False
@@ -99,6 +100,36 @@ def shards_on_surface(layout: Chart, faces: np.ndarray, thickness: float, densit
         return out
 
     return cut_shards(g_points, g_normals, thickness, cap, owner, n_faces + extra_shards, rim_edge, density, solid)
+
+
+def conform(faces: np.ndarray, outline: shapely.Polygon, tol: float) -> np.ndarray:
+    """``faces`` (a tiling of ``outline``) with every corner that lies on another face's edge (a T-junction, within
+    ``tol`` m) inserted into that edge: then neighbours share every vertex along their common walls, and the
+    walls (twisted quads through the thickness) of the two sides coincide.
+
+    A segment that one face uses and no other, off the outline, ends in a T-junction: only those faces and
+    corners are looked at.
+    """
+    rings, ring_face = shapely.get_rings(faces, return_index=True)
+    xy, ring_of = shapely.get_coordinates(rings, return_index=True)
+    same = ring_of[1:] == ring_of[:-1]
+    seg = np.stack([xy[:-1][same], xy[1:][same]], axis=1)                # (S, 2, 2)
+    seg_face = ring_face[ring_of[:-1][same]]
+    swap = (seg[:, 0, 0] > seg[:, 1, 0]) | ((seg[:, 0, 0] == seg[:, 1, 0]) & (seg[:, 0, 1] > seg[:, 1, 1]))
+    seg[swap] = seg[swap][:, ::-1]
+    _uniq, inverse, count = unique_rows(seg.reshape(-1, 4))
+    once = np.nonzero(count[inverse] == 1)[0]
+    if len(once) == 0:
+        return faces
+    boundary = outline.boundary
+    shapely.prepare(boundary)
+    once = once[~shapely.dwithin(boundary, shapely.points(0.5 * (seg[once, 0] + seg[once, 1])), tol)]
+    if len(once) == 0:
+        return faces
+    loose = np.unique(seg_face[once])
+    out = faces.copy()
+    out[loose] = shapely.snap(faces[loose], shapely.multipoints(seg[once].reshape(-1, 2)), tol)
+    return out
 
 
 def _fast_pieces(layout: Chart, faces: np.ndarray):
