@@ -120,3 +120,51 @@ def clip(xy: np.ndarray, start: np.ndarray, count: np.ndarray, triangles: np.nda
     keep &= ok[pair_face]
     take = keep[pair]
     return pts[take], m[keep], np.nonzero(keep)[0], ok
+
+
+def node(faces: np.ndarray, edges: np.ndarray, pairs: tuple[np.ndarray, np.ndarray]) -> np.ndarray | None:
+    """Face segments (S, 2, 2) and triangle edges (E, 2, 2), which cross no segment of their own kind, noded
+    with each other: the sub-segments (N, 2, 2) of both, cut at every crossing and at every end of one lying
+    inside the other, for polygonize. ``pairs``: (face segment, edge) candidates, e.g. of overlapping boxes.
+    None where a face segment runs along an edge (collinear overlap: the caller nodes those with GEOS).
+
+    The side tests and crossing points are canonical (:func:`_canonical`), as in :func:`clip`.
+    """
+    si, ei = pairs
+    p_lo, p_hi, _ = _canonical(faces[:, 0], faces[:, 1])
+    e_lo, e_hi, _ = _canonical(edges[:, 0], edges[:, 1])
+    one = np.ones(len(si))
+    p, q, a, b = p_lo[si], p_hi[si], e_lo[ei], e_hi[ei]
+    sp, sq = np.sign(_side(a, b, one, p)), np.sign(_side(a, b, one, q))
+    oa, ob = np.sign(_side(p, q, one, a)), np.sign(_side(p, q, one, b))
+    if np.any((sp == 0) & (sq == 0)):
+        return None
+    cross_pq, cross_ab = sp * sq < 0, oa * ob < 0
+    proper = np.nonzero(cross_pq & cross_ab)[0]
+    d, e = q[proper] - p[proper], b[proper] - a[proper]
+    t = ((a[proper, 0] - p[proper, 0]) * e[:, 1] - (a[proper, 1] - p[proper, 1]) * e[:, 0]) / (
+        d[:, 0] * e[:, 1] - d[:, 1] * e[:, 0])
+    x = p[proper] + t[:, None] * d
+    on_edge_p, on_edge_q = np.nonzero((sp == 0) & cross_ab)[0], np.nonzero((sq == 0) & cross_ab)[0]
+    on_face_a, on_face_b = np.nonzero((oa == 0) & cross_pq)[0], np.nonzero((ob == 0) & cross_pq)[0]
+    face_cut = (np.concatenate([si[proper], si[on_face_a], si[on_face_b]]),
+                np.concatenate([x, a[on_face_a], b[on_face_b]]))
+    edge_cut = (np.concatenate([ei[proper], ei[on_edge_p], ei[on_edge_q]]),
+                np.concatenate([x, p[on_edge_p], q[on_edge_q]]))
+    return np.concatenate([_cut(p_lo, p_hi, *face_cut), _cut(e_lo, e_hi, *edge_cut)])
+
+
+def _cut(lo: np.ndarray, hi: np.ndarray, which: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """Segments lo -> hi cut at the points ``at`` on segments ``which``: the sub-segments (N, 2, 2)."""
+    n = len(lo)
+    seg = np.concatenate([np.arange(n), which, np.arange(n)])
+    xy = np.concatenate([lo, at, hi])
+    d = hi[seg] - lo[seg]
+    par = np.einsum("ij,ij->i", xy - lo[seg], d)
+    par[:n], par[n + len(which):] = -np.inf, np.inf
+    order = np.lexsort((par, seg))
+    seg, xy = seg[order], xy[order]
+    keep = np.r_[True, (seg[1:] != seg[:-1]) | np.any(xy[1:] != xy[:-1], axis=1)]
+    seg, xy = seg[keep], xy[keep]
+    join = np.nonzero(seg[1:] == seg[:-1])[0]
+    return np.stack([xy[join], xy[join + 1]], axis=1)

@@ -181,8 +181,14 @@ def _noded_pieces(layout: Chart, faces: np.ndarray, mask: np.ndarray):
     sel = np.nonzero(mask)[0]
     if len(sel) == 0:
         return np.zeros(0, object), np.zeros(0, np.int64), np.zeros(0, np.int64)
-    lines = np.concatenate([_unique_segments(faces[sel]), _interior_edges(layout, faces[sel])])
-    pieces = shapely.get_parts(shapely.polygonize(shapely.get_parts(shapely.union_all(lines))))
+    segments, edges = _unique_segments(faces[sel]), _interior_edges(layout, faces[sel])
+    pairs = shapely.STRtree(shapely.linestrings(edges)).query(shapely.linestrings(segments))
+    noded = clip.node(segments, edges, pairs)
+    if noded is not None:
+        lines = shapely.linestrings(noded)
+    else:                                               # a face segment along a triangle edge: GEOS nodes it
+        lines = shapely.get_parts(shapely.union_all(shapely.linestrings(np.concatenate([segments, edges]))))
+    pieces = shapely.get_parts(shapely.polygonize(lines))
     probe = shapely.point_on_surface(pieces)
     p_idx, f_idx = shapely.STRtree(faces[sel]).query(probe, predicate="within")
     piece_face = np.full(len(pieces), -1, np.int64)
@@ -299,7 +305,7 @@ def beyond_pieces(layout: Chart, adjacency=None) -> list[np.ndarray]:
 
 
 def _interior_edges(layout: Chart, near: np.ndarray | None = None) -> np.ndarray:
-    """The chart triangles' edges inside the chart, as 2-point linestrings in uv; with ``near`` (Polygons) only
+    """The chart triangles' edges inside the chart, (E, 2, 2) in uv; with ``near`` (Polygons) only
     those of triangles whose boxes meet one of them.
 
     The chart's own outline is left to the faces' outlines: a crack's end noded onto it lies on it only to
@@ -313,19 +319,19 @@ def _interior_edges(layout: Chart, near: np.ndarray | None = None) -> np.ndarray
         used = np.zeros(len(tris), bool)
         used[shapely.STRtree(shapely.polygons(layout.uv[tris])).query(near)[1]] = True
         inner &= np.bincount(inverse, weights=np.tile(used, 3), minlength=len(uniq)) > 0
-    return shapely.linestrings(layout.uv[uniq[inner]])
+    return layout.uv[uniq[inner]]
 
 
 def _unique_segments(faces: np.ndarray) -> np.ndarray:
-    """Every edge of the faces' rings once (a shared edge is in two faces), as 2-point linestrings."""
+    """Every edge of the faces' rings once (a shared edge is in two faces), (S, 2, 2), lexicographically smaller
+    end first."""
     rings = shapely.get_rings(faces)
     xy, ring_of = shapely.get_coordinates(rings, return_index=True)
     same = ring_of[1:] == ring_of[:-1]
     seg = np.stack([xy[:-1][same], xy[1:][same]], axis=1)                # (S, 2, 2)
     swap = (seg[:, 0, 0] > seg[:, 1, 0]) | ((seg[:, 0, 0] == seg[:, 1, 0]) & (seg[:, 0, 1] > seg[:, 1, 1]))
     seg[swap] = seg[swap][:, ::-1]
-    seg = unique_rows(seg.reshape(-1, 4))[0].reshape(-1, 2, 2)
-    return shapely.linestrings(seg)
+    return unique_rows(seg.reshape(-1, 4))[0].reshape(-1, 2, 2)
 
 
 def _find_rows(table: np.ndarray, rows: np.ndarray) -> np.ndarray:
