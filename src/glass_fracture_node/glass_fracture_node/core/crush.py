@@ -148,26 +148,57 @@ def comminute(polygon: shapely.Polygon, faces: np.ndarray, impact: np.ndarray, s
 def share_rim(rim: shapely.LinearRing, centre: np.ndarray, inner: float, outside: np.ndarray, chips: np.ndarray,
               tol: float) -> tuple[np.ndarray, np.ndarray]:
     """The pieces outside the zone and its chips with each other's corners on the zone's ``rim`` inserted into
-    their own outlines (within ``tol`` m): the crack pattern's crossings of the rim end on a chip's edge, the
-    chips' corners on the rim on an outside piece's edge, each a T-junction (off the other's edge by rounding)
-    until both sides carry it. Then neighbours across the rim share their vertices, as neighbours elsewhere do.
-    ``centre``, ``inner``: the rim's centre and its inscribed radius (m); nearer corners are not on it.
+    their own outlines: the crack pattern's crossings of the rim end on a chip's edge, the chips' corners on the
+    rim on an outside piece's edge, each a T-junction (off the other's edge by rounding) until both sides carry
+    it. Then neighbours across the rim share their vertices, as neighbours elsewhere do. ``centre``, ``inner``:
+    the rim's centre and its inscribed radius (m); a corner within ``tol`` m of the rim is on it.
     """
     if len(outside) == 0 or len(chips) == 0:
         return outside, chips
     shapely.prepare(rim)
+    sides = [_rim_rings(geoms, rim, centre, inner, tol) for geoms in (outside, chips)]
+    out = []
+    for (xy, ring_of, ring_piece, on, angle), (o_xy, _, _, o_on, o_angle) in zip(sides, sides[::-1]):
+        pts, ang = o_xy[o_on], o_angle[o_on]
+        order = np.argsort(ang)
+        pts, ang = pts[order], ang[order]
+        pts, ang = np.concatenate([pts, pts, pts]), np.concatenate([ang - 2 * math.pi, ang, ang + 2 * math.pi])
+        # edges along the rim (both ends on it, within one chord: the disc's corners are on both sides)
+        nxt = np.r_[np.arange(1, len(xy)), 0]
+        last = np.r_[ring_of[1:] != ring_of[:-1], True]
+        first_of = np.searchsorted(ring_of, ring_of)
+        nxt[last] = first_of[last]
+        edge = np.nonzero(on & on[nxt])[0]
+        a0 = angle[edge]
+        delta = np.angle(np.exp(1j * (angle[nxt[edge]] - a0)))           # the short way round, signed
+        lo, hi = np.minimum(a0, a0 + delta), np.maximum(a0, a0 + delta)
+        i0, i1 = np.searchsorted(ang, lo, side="right"), np.searchsorted(ang, hi, side="left")
+        n_ins = np.maximum(i1 - i0, 0)
+        if n_ins.sum() == 0:
+            out.append(None)
+            continue
+        which = np.repeat(edge, n_ins)
+        k = np.arange(n_ins.sum()) - np.repeat(np.cumsum(n_ins) - n_ins, n_ins) + np.repeat(i0, n_ins)
+        step = (ang[k] - np.repeat(a0, n_ins)) / np.repeat(delta, n_ins)                   # in (0, 1) along the edge
+        key = np.concatenate([np.arange(len(xy)).astype(float), which + 0.5 * step])
+        order = np.argsort(key, kind="stable")
+        new_xy = np.concatenate([xy, pts[k]])[order]
+        new_ring = np.concatenate([ring_of, ring_of[which]])[order]
+        out.append(_polygons(new_xy, new_ring, ring_piece))
+    return (outside if out[0] is None else out[0]), (chips if out[1] is None else out[1])
 
-    def on_rim(geoms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        xy, of = shapely.get_coordinates(geoms, return_index=True)
-        far = np.nonzero(np.hypot(*(xy - centre).T) >= inner - tol)[0]
-        far = far[shapely.dwithin(rim, shapely.points(xy[far]), tol)]
-        return xy[far], np.unique(of[far])
 
-    from_outside, _ = on_rim(outside)
-    from_chips, at_rim = on_rim(chips)
-    chips = chips.copy()
-    chips[at_rim] = shapely.snap(chips[at_rim], shapely.multipoints(from_outside), tol)
-    return shapely.snap(outside, shapely.multipoints(from_chips), tol), chips
+def _rim_rings(geoms: np.ndarray, rim: shapely.LinearRing, centre: np.ndarray, inner: float, tol: float):
+    """Open rings of polygons ``geoms``: (xy, ring of each corner, polygon of each ring, corner on the rim,
+    its angle about ``centre``)."""
+    rings, ring_piece = shapely.get_rings(geoms, return_index=True)
+    xy, ring_of = shapely.get_coordinates(rings, return_index=True)
+    last = np.r_[ring_of[1:] != ring_of[:-1], True]
+    xy, ring_of = xy[~last], ring_of[~last]
+    rel = xy - centre
+    on = np.hypot(rel[:, 0], rel[:, 1]) >= inner - tol
+    on[on] = shapely.dwithin(rim, shapely.points(xy[on]), tol)
+    return xy, ring_of, ring_piece, on, np.arctan2(rel[:, 1], rel[:, 0])
 
 
 def _polygons(xy: np.ndarray, ring_of: np.ndarray, ring_shard: np.ndarray) -> np.ndarray:
