@@ -38,10 +38,10 @@ def shards_on_surface(layout: Chart, faces: np.ndarray, thickness: float, densit
     # convex face inside the chart is clipped against its triangles in numpy (:mod:`.clip`); the others'
     # outlines are noded with the chart triangles' edges and polygonized into pieces
     faces = conform(faces, layout.polygon, _tol(layout))
-    alone, alone_tri, fast_xy, fast_count, fast_face, fast_tri = _fast_pieces(layout, faces)
+    alone, alone_tri, fast_xy, fast_count, fast_face, fast_tri, index = _fast_pieces(layout, faces)
     geos = ~alone
     geos[fast_face] = False
-    pieces, piece_face, piece_tri = _noded_pieces(layout, faces, geos)
+    pieces, piece_face, piece_tri = _noded_pieces(layout, faces, geos, *index)
     whole = np.nonzero(alone)[0]
     pieces = np.concatenate([pieces, faces[whole]])
     piece_face = np.concatenate([piece_face, whole, fast_face])
@@ -158,7 +158,7 @@ def _fast_pieces(layout: Chart, faces: np.ndarray):
         holes = shapely.get_num_interior_rings(faces[sub]) > 0
         sub = sub[shapely.contains_properly(layout.polygon, faces[sub]) & ~holes]
     if len(sub) == 0:
-        return alone, tri, *nothing
+        return alone, tri, *nothing, (tree, ids)
     xy, ring_of = shapely.get_coordinates(shapely.get_exterior_ring(faces[sub]), return_index=True)
     last = np.r_[ring_of[1:] != ring_of[:-1], True]
     xy, ring_of = xy[~last], ring_of[~last]
@@ -166,22 +166,25 @@ def _fast_pieces(layout: Chart, faces: np.ndarray):
     convex, order = clip.convex_ccw(xy, start, count)
     convex_ids = np.nonzero(convex)[0]
     if len(convex_ids) == 0:
-        return alone, tri, *nothing
+        return alone, tri, *nothing, (tree, ids)
     pf, pt = tree.query(faces[sub[convex_ids]])
     pair_face = convex_ids[pf]
     order_pairs = np.lexsort((pt, pair_face))
     pair_face, pt = pair_face[order_pairs], pt[order_pairs]
     pxy, pcount, ppair, _ok = clip.clip(xy[order], start, count, corners, pair_face, pt, shapely.area(faces[sub]))
-    return alone, tri, pxy, pcount, sub[pair_face[ppair]], ids[pt[ppair]]
+    return alone, tri, pxy, pcount, sub[pair_face[ppair]], ids[pt[ppair]], (tree, ids)
 
 
-def _noded_pieces(layout: Chart, faces: np.ndarray, mask: np.ndarray):
+def _noded_pieces(layout: Chart, faces: np.ndarray, mask: np.ndarray, tree: shapely.STRtree, ids: np.ndarray):
     """The pieces of the faces in ``mask`` (shapely Polygons), their faces and chart triangles: the faces'
-    outlines noded with the edges of the chart triangles their boxes meet, polygonized."""
+    outlines noded with the edges of the chart triangles their boxes meet, polygonized. ``tree``: the chart
+    triangles ``ids`` (mesh triangle of each), as polygons."""
     sel = np.nonzero(mask)[0]
     if len(sel) == 0:
         return np.zeros(0, object), np.zeros(0, np.int64), np.zeros(0, np.int64)
-    segments, edges = _unique_segments(faces[sel]), _interior_edges(layout, faces[sel])
+    near = np.zeros(len(ids), bool)
+    near[tree.query(faces[sel])[1]] = True
+    segments, edges = _unique_segments(faces[sel]), _interior_edges(layout, near)
     pairs = shapely.STRtree(shapely.linestrings(edges)).query(shapely.linestrings(segments))
     noded = clip.node(segments, edges, pairs)
     if noded is not None:
@@ -195,7 +198,21 @@ def _noded_pieces(layout: Chart, faces: np.ndarray, mask: np.ndarray):
     piece_face[p_idx] = sel[f_idx]
     keep = piece_face >= 0
     pieces, probe, piece_face = pieces[keep], probe[keep], piece_face[keep]
-    return pieces, piece_face, layout.locate(shapely.get_coordinates(probe))
+    return pieces, piece_face, _locate(layout, tree, ids, shapely.get_coordinates(probe))
+
+
+def _locate(layout: Chart, tree: shapely.STRtree, ids: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """:meth:`.Chart.locate` with the chart triangles' tree at hand (see :func:`_noded_pieces`)."""
+    pts, hit = tree.query(shapely.points(uv), predicate="dwithin", distance=1e-9)
+    tri = ids[hit]
+    score = layout.barycentric(uv[pts], tri).min(axis=1)
+    out = np.full(len(uv), -1, np.int64)
+    order = np.argsort(score)                                           # later (better) wins
+    out[pts[order]] = tri[order]
+    lost = np.nonzero(out < 0)[0]
+    if len(lost):
+        out[lost] = layout.locate(uv[lost])
+    return out
 
 
 def _tol(layout: Chart) -> float:
@@ -305,8 +322,8 @@ def beyond_pieces(layout: Chart, adjacency=None) -> list[np.ndarray]:
 
 
 def _interior_edges(layout: Chart, near: np.ndarray | None = None) -> np.ndarray:
-    """The chart triangles' edges inside the chart, (E, 2, 2) in uv; with ``near`` (Polygons) only
-    those of triangles whose boxes meet one of them.
+    """The chart triangles' edges inside the chart, (E, 2, 2) in uv; with ``near`` ((T_inside,) bool over the
+    chart triangles in order) only those of the triangles it marks.
 
     The chart's own outline is left to the faces' outlines: a crack's end noded onto it lies on it only to
     rounding, and a second copy of the outline would cut a zero-width sliver there.
@@ -316,9 +333,7 @@ def _interior_edges(layout: Chart, near: np.ndarray | None = None) -> np.ndarray
     uniq, inverse, count = unique_rows(edges)
     inner = count == 2
     if near is not None:
-        used = np.zeros(len(tris), bool)
-        used[shapely.STRtree(shapely.polygons(layout.uv[tris])).query(near)[1]] = True
-        inner &= np.bincount(inverse, weights=np.tile(used, 3), minlength=len(uniq)) > 0
+        inner &= np.bincount(inverse, weights=np.tile(near, 3), minlength=len(uniq)) > 0
     return layout.uv[uniq[inner]]
 
 
