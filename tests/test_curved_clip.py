@@ -4,7 +4,7 @@ zone's rim shared by its chips and the pieces outside (core/crush.py)."""
 import numpy as np
 import shapely
 
-from glass_fracture_node.core import clip
+from glass_fracture_node.core import clip, planar
 from glass_fracture_node.core.crush import comminute
 from glass_fracture_node.core.curved_shards import conform
 
@@ -73,9 +73,10 @@ def test_node_cuts_both_kinds_at_crossings_and_ends_and_defers_collinear_runs():
     edges = np.array([[[0.0, 2.0], [2.0, 0.0]],
                       [[2.0, 1.0], [4.0, 1.0]]])
     pairs = (np.array([0, 1]), np.array([0, 1]))
-    noded = clip.node(faces, edges, pairs)
-    got = {tuple(np.round(s.ravel(), 12)) for s in noded}
-    assert got == {(0, 0, 1, 1), (1, 1, 2, 2), (3, 0, 3, 1), (0, 2, 1, 1), (1, 1, 2, 0), (2, 1, 3, 1), (3, 1, 4, 1)}
+    noded, parent = clip.node(faces, edges, pairs)
+    got = {(tuple(np.round(s.ravel(), 12)), int(k)) for s, k in zip(noded, parent)}
+    assert got == {((0, 0, 1, 1), 0), ((1, 1, 2, 2), 0), ((3, 0, 3, 1), 1),
+                   ((0, 2, 1, 1), 2), ((1, 1, 2, 0), 2), ((2, 1, 3, 1), 3), ((3, 1, 4, 1), 3)}
     along = np.array([[[2.5, 1.0], [3.5, 1.0]]])
     assert clip.node(along, edges[1:], (np.array([0]), np.array([0]))) is None
 
@@ -105,3 +106,23 @@ def test_comminution_zone_chips_and_the_pieces_outside_share_their_rim_vertices(
     corners = [set(map(tuple, shapely.get_coordinates(f))) for f in out]
     missing = [i for i, j in zip(p_idx, f_idx) if tuple(xy[i]) not in corners[j]]
     assert missing == []
+
+
+def test_planar_faces_are_walked_counter_clockwise_with_their_side_labels():
+    # a unit square cut by its diagonal, labels: the square's two halves (0 below, 1 above the diagonal)
+    segments = np.array([[[0, 0], [1, 0]], [[1, 0], [1, 1]], [[0, 1], [1, 1]], [[0, 0], [0, 1]], [[0, 0], [1, 1]]],
+                        float)
+    left = np.array([[0], [0], [-1], [-1], [1]])
+    right = np.array([[-1], [-1], [1], [1], [0]])
+    xy, sizes, labels, area = planar.faces_of(segments, left, right)
+    inner = area > 0
+    assert sorted(labels[inner, 0].tolist()) == [0, 1] and np.allclose(area[inner], 0.5)
+    assert labels[~inner, 0].tolist() == [-1] and np.isclose(area[~inner], -1.0).all()   # the outside
+    first = np.cumsum(sizes) - sizes
+    for f in np.nonzero(inner)[0]:
+        ring = xy[first[f]:first[f] + sizes[f]]
+        assert sizes[f] == 3 and shapely.Polygon(ring).exterior.is_ccw
+        below = ring.mean(axis=0)[1] < ring.mean(axis=0)[0]
+        assert below == (labels[f, 0] == 0)
+    # two labels on one face's walk: the labels say the graph is not what it is
+    assert (planar.faces_of(segments, np.array([[0], [1], [-1], [-1], [1]]), right)[2] == -2).any()

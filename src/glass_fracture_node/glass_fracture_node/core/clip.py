@@ -122,10 +122,11 @@ def clip(xy: np.ndarray, start: np.ndarray, count: np.ndarray, triangles: np.nda
     return pts[take], m[keep], np.nonzero(keep)[0], ok
 
 
-def node(faces: np.ndarray, edges: np.ndarray, pairs: tuple[np.ndarray, np.ndarray]) -> np.ndarray | None:
+def node(faces: np.ndarray, edges: np.ndarray, pairs: tuple[np.ndarray, np.ndarray]):
     """Face segments (S, 2, 2) and triangle edges (E, 2, 2), which cross no segment of their own kind, noded
-    with each other: the sub-segments (N, 2, 2) of both, cut at every crossing and at every end of one lying
-    inside the other, for polygonize. ``pairs``: (face segment, edge) candidates, e.g. of overlapping boxes.
+    with each other: (the sub-segments (N, 2, 2) of both, each running as its segment does in lexicographic
+    order, cut at every crossing and at every end of one lying inside the other; the segment of each, the
+    edges numbered from S on). ``pairs``: (face segment, edge) candidates, e.g. of overlapping boxes.
     None where a face segment runs along an edge (collinear overlap: the caller nodes those with GEOS).
 
     The side tests and crossing points are canonical (:func:`_canonical`), as in :func:`clip`.
@@ -151,11 +152,14 @@ def node(faces: np.ndarray, edges: np.ndarray, pairs: tuple[np.ndarray, np.ndarr
                 np.concatenate([x, a[on_face_a], b[on_face_b]]))
     edge_cut = (np.concatenate([ei[proper], ei[on_edge_p], ei[on_edge_q]]),
                 np.concatenate([x, p[on_edge_p], q[on_edge_q]]))
-    return np.concatenate([_cut(p_lo, p_hi, *face_cut), _cut(e_lo, e_hi, *edge_cut)])
+    f_sub, f_of = _cut(p_lo, p_hi, *face_cut)
+    e_sub, e_of = _cut(e_lo, e_hi, *edge_cut)
+    return np.concatenate([f_sub, e_sub]), np.concatenate([f_of, len(faces) + e_of])
 
 
-def _cut(lo: np.ndarray, hi: np.ndarray, which: np.ndarray, at: np.ndarray) -> np.ndarray:
-    """Segments lo -> hi cut at the points ``at`` on segments ``which``: the sub-segments (N, 2, 2)."""
+def _cut(lo: np.ndarray, hi: np.ndarray, which: np.ndarray, at: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Segments lo -> hi cut at the points ``at`` on segments ``which``: the sub-segments (N, 2, 2), each
+    from lo towards hi, and the segment of each."""
     n = len(lo)
     seg = np.concatenate([np.arange(n), which, np.arange(n)])
     xy = np.concatenate([lo, at, hi])
@@ -167,4 +171,4 @@ def _cut(lo: np.ndarray, hi: np.ndarray, which: np.ndarray, at: np.ndarray) -> n
     keep = np.r_[True, (seg[1:] != seg[:-1]) | np.any(xy[1:] != xy[:-1], axis=1)]
     seg, xy = seg[keep], xy[keep]
     join = np.nonzero(seg[1:] == seg[:-1])[0]
-    return np.stack([xy[join], xy[join + 1]], axis=1)
+    return np.stack([xy[join], xy[join + 1]], axis=1), seg[join]

@@ -13,7 +13,7 @@ import mapbox_earcut
 import numpy as np
 import shapely
 
-from . import clip
+from . import clip, planar
 from .caps import cap_triangles, ccw, unique_rows
 from .chart import Chart, _component, _triangle_adjacency
 from .cut import shards as cut_shards
@@ -41,7 +41,9 @@ def shards_on_surface(layout: Chart, faces: np.ndarray, thickness: float, densit
     alone, alone_tri, fast_xy, fast_count, fast_face, fast_tri, index = _fast_pieces(layout, faces)
     geos = ~alone
     geos[fast_face] = False
-    pieces, piece_face, piece_tri = _noded_pieces(layout, faces, geos, *index)
+    pieces, piece_face, piece_tri, walked = _noded_pieces(layout, faces, geos, *index)
+    fast_xy, fast_count, fast_face, fast_tri = (np.concatenate([w, f]) for w, f in
+                                                zip(walked, (fast_xy, fast_count, fast_face, fast_tri)))
     whole = np.nonzero(alone)[0]
     pieces = np.concatenate([pieces, faces[whole]])
     piece_face = np.concatenate([piece_face, whole, fast_face])
@@ -176,19 +178,47 @@ def _fast_pieces(layout: Chart, faces: np.ndarray):
 
 
 def _noded_pieces(layout: Chart, faces: np.ndarray, mask: np.ndarray, tree: shapely.STRtree, ids: np.ndarray):
-    """The pieces of the faces in ``mask`` (shapely Polygons), their faces and chart triangles: the faces'
-    outlines noded with the edges of the chart triangles their boxes meet, polygonized. ``tree``: the chart
-    triangles ``ids`` (mesh triangle of each), as polygons."""
+    """The pieces of the faces in ``mask``, their faces and chart triangles: the faces' outlines noded with the
+    edges of the chart triangles their boxes meet (:func:`.clip.node`) and the graph's faces walked in numpy
+    (:mod:`.planar`); GEOS nodes and polygonizes where that graph is not plain (a face segment along a triangle
+    edge) or its pieces do not add up to their faces. ``tree``: the chart triangles ``ids`` (mesh triangle of
+    each), as polygons.
+
+    Returns (shapely pieces, their faces, their triangles, (xy, vertex counts, faces, triangles) of the pieces
+    packed as open rings).
+    """
+    none = np.zeros(0, np.int64)
+    packed = np.zeros((0, 2)), none, none, none
     sel = np.nonzero(mask)[0]
     if len(sel) == 0:
-        return np.zeros(0, object), np.zeros(0, np.int64), np.zeros(0, np.int64)
-    near = np.zeros(len(ids), bool)
-    near[tree.query(faces[sel])[1]] = True
-    segments, edges = _unique_segments(faces[sel]), _interior_edges(layout, near)
+        return np.zeros(0, object), none, none, packed
+    near = np.zeros(len(layout.surface.triangles), bool)
+    near[ids[tree.query(faces[sel])[1]]] = True
+    # face segments with the faces to their left and right (every face's, so both sides are known)
+    oriented = shapely.orient_polygons(faces, exterior_cw=False)
+    rings, ring_face = shapely.get_rings(oriented, return_index=True)
+    xy, ring_of = shapely.get_coordinates(rings, return_index=True)
+    same = ring_of[1:] == ring_of[:-1]
+    segments, f_left, f_right = _sides(xy[:-1][same], xy[1:][same], ring_face[ring_of[:-1][same]])
+    keep = (f_left >= 0) & mask[f_left.clip(0)] | (f_right >= 0) & mask[f_right.clip(0)]
+    segments, f_left, f_right = segments[keep], f_left[keep], f_right[keep]
+    # the chart triangles' inner edges with the triangles to their left and right
+    corners = layout.uv[layout.surface.triangles[ids]]
+    edges, t_left, t_right = _sides(corners.reshape(-1, 2), corners[:, [1, 2, 0]].reshape(-1, 2), np.repeat(ids, 3))
+    keep = (t_left >= 0) & (t_right >= 0)
+    keep[keep] = near[t_left[keep]] | near[t_right[keep]]
+    edges, t_left, t_right = edges[keep], t_left[keep], t_right[keep]
     pairs = shapely.STRtree(shapely.linestrings(edges)).query(shapely.linestrings(segments))
     noded = clip.node(segments, edges, pairs)
     if noded is not None:
-        lines = shapely.linestrings(noded)
+        sub, parent = noded
+        blank_s, blank_e = np.full(len(segments), -1), np.full(len(edges), -1)
+        left = np.stack([np.r_[f_left, blank_e], np.r_[blank_s, t_left]], axis=1)[parent]
+        right = np.stack([np.r_[f_right, blank_e], np.r_[blank_s, t_right]], axis=1)[parent]
+        got = _walked_pieces(layout, faces, mask, tree, ids, planar.faces_of(sub, left, right))
+        if got is not None:
+            return np.zeros(0, object), none, none, got
+        lines = shapely.linestrings(sub)
     else:                                               # a face segment along a triangle edge: GEOS nodes it
         lines = shapely.get_parts(shapely.union_all(shapely.linestrings(np.concatenate([segments, edges]))))
     pieces = shapely.get_parts(shapely.polygonize(lines))
@@ -198,7 +228,56 @@ def _noded_pieces(layout: Chart, faces: np.ndarray, mask: np.ndarray, tree: shap
     piece_face[p_idx] = sel[f_idx]
     keep = piece_face >= 0
     pieces, probe, piece_face = pieces[keep], probe[keep], piece_face[keep]
-    return pieces, piece_face, _locate(layout, tree, ids, shapely.get_coordinates(probe))
+    return pieces, piece_face, _locate(layout, tree, ids, shapely.get_coordinates(probe)), packed
+
+
+def _walked_pieces(layout: Chart, faces: np.ndarray, mask: np.ndarray, tree: shapely.STRtree, ids: np.ndarray,
+                   walked):
+    """The graph faces of :func:`.planar.faces_of` that are pieces of the faces in ``mask``, packed, or None if
+    they do not add up to those faces (to 1e-9 of each). A graph face whose labels disagree spans faces not in
+    ``mask`` (their common segments are not in the graph); it is left out."""
+    if walked is None:
+        return None
+    xy, sizes, lab, area = walked
+    first = np.cumsum(sizes) - sizes
+    face, tri = lab[:, 0].copy(), lab[:, 1].copy()
+    bounded = area > 0.0
+    # a whole triangle (no face segment on its walk): its face by its centroid; a face in the interior of a
+    # triangle but for a corner on its edge (no triangle edge on its walk): its triangle by a point inside
+    loose = np.nonzero(bounded & (face == -1))[0]
+    if len(loose):
+        centre = np.stack([np.add.reduceat(xy[:, k], first)[loose] for k in range(2)], axis=1) / sizes[loose, None]
+        sel = np.nonzero(mask)[0]
+        p_idx, f_idx = shapely.STRtree(faces[sel]).query(shapely.points(centre), predicate="within")
+        face[loose[p_idx]] = sel[f_idx]
+    keep = bounded & (face >= 0)
+    keep[keep] = mask[face[keep]]
+    lost = np.nonzero(keep & (tri < 0))[0]
+    if len(lost):
+        ring = np.repeat(np.arange(len(sizes)), sizes)
+        take = np.isin(ring, lost)
+        polys = shapely.polygons(shapely.linearrings(xy[take], indices=np.searchsorted(lost, ring[take])))
+        tri[lost] = _locate(layout, tree, ids, shapely.get_coordinates(shapely.point_on_surface(polys)))
+    total = np.bincount(face[keep], weights=area[keep], minlength=len(faces))
+    want = shapely.area(faces[mask])
+    if np.any(np.abs(total[mask] - want) > clip.AREA_TOL * want):
+        return None
+    ring = np.repeat(np.arange(len(sizes)), sizes)
+    return xy[keep[ring]], sizes[keep], face[keep], tri[keep]
+
+
+def _sides(a: np.ndarray, b: np.ndarray, owner: np.ndarray):
+    """Directed edges a -> b (K, 2) of polygons ``owner`` (K,), each with its polygon on its left: the unique
+    segments (S, 2, 2), lexicographically smaller end first, and the polygon to the left and to the right of
+    each (-1: none)."""
+    swap = (a[:, 0] > b[:, 0]) | ((a[:, 0] == b[:, 0]) & (a[:, 1] > b[:, 1]))
+    seg = np.stack([np.where(swap[:, None], b, a), np.where(swap[:, None], a, b)], axis=1)
+    uniq, inverse, _ = unique_rows(seg.reshape(-1, 4))
+    left = np.full(len(uniq), -1, np.int64)
+    right = np.full(len(uniq), -1, np.int64)
+    left[inverse[~swap]] = owner[~swap]
+    right[inverse[swap]] = owner[swap]
+    return uniq.reshape(-1, 2, 2), left, right
 
 
 def _locate(layout: Chart, tree: shapely.STRtree, ids: np.ndarray, uv: np.ndarray) -> np.ndarray:
