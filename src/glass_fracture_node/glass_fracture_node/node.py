@@ -9,6 +9,14 @@ physics / the documented default).
 The executor thread only converts, submits and publishes: the fracture itself runs in worker processes
 (:mod:`.workers`; parameters ``workers``, ``scheduler``, ``time_budget``), so parameter calls and small
 contacts are answered while a big one runs.
+
+Pre-fracture: the answer to a ``fracture`` request without overrides is kept (FORECAST_CACHE of them). A
+simulation asks that way for a contact it forecasts; when the same contact then comes on ``contacts``
+(:func:`glass_fracture_api.forecast.same_contact`: the same id, seed and node parameters, point and velocity
+equal to rounding), the node publishes the kept answer on ``shards`` instead of computing it again, or, while
+it is still being computed, publishes that answer when it is ready. Either way ``shards`` carries what
+``contacts`` asked for; the result is the same as a fresh one (the pattern is a function of the contact, its
+seed and the parameters).
 """
 
 from __future__ import annotations
@@ -20,6 +28,7 @@ import traceback
 
 import rclpy
 from glass_fracture_api import CrackFamily
+from glass_fracture_api.forecast import same_contact
 from glass_fracture_api.params_check import UnknownParameterError, check_parameter_names
 from glass_fracture_msgs_py.msg import ContactEvent, ShardArray
 from glass_fracture_msgs_py.srv import Fracture
@@ -45,6 +54,8 @@ DERIVED_WORDS = ("derived", "default", "")
 SHARDS_QOS = QoSProfile(depth=32, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 CONTACTS_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 SERVED_CACHE = 8
+#: service answers kept for the contact they forecast (pre-fracture)
+FORECAST_CACHE = 8
 #: Accepted time_budget (s); 0 = no limit.
 TIME_BUDGET_RANGE = (0.0, 3600.0)
 MAX_WORKERS = 64
@@ -108,6 +119,8 @@ class FractureNode(Node):
         # contact still being computed is dropped: its shards are published once, when ready.
         self._served: collections.OrderedDict = collections.OrderedDict()
         self._computing: set = set()
+        # service requests without overrides: key -> [[contact, answer or None, publish on `shards` when ready]]
+        self._ahead: collections.OrderedDict = collections.OrderedDict()
         self.get_logger().info(f"ready: {len(self.materials)} materials, {len(PARAMETERS)} overridable parameters")
 
     # -- parameters -------------------------------------------------------------------
@@ -288,9 +301,13 @@ class FractureNode(Node):
                      + "; ".join(dropped[:5]) + more)
         return msg
 
+    @staticmethod
+    def _key(contact: ContactEvent, overrides: dict) -> tuple:
+        return contact.contact_id, contact.seed, tuple(sorted(overrides.items()))
+
     def _on_contact(self, contact: ContactEvent) -> None:
         overrides = self.node_overrides()        # every value was checked when it was set
-        key = (contact.contact_id, contact.seed, tuple(sorted(overrides.items())))
+        key = self._key(contact, overrides)
         if key in self._served:
             self.get_logger().info(f"contact {contact.contact_id} repeated: sending the shards again")
             self.shards_pub.publish(self._served[key])
@@ -298,22 +315,48 @@ class FractureNode(Node):
         if key in self._computing:
             self.get_logger().info(f"contact {contact.contact_id} repeated while computing: sent once, when ready")
             return
+        ahead = next((entry for entry in self._ahead.get(key, ()) if same_contact(entry[0], contact)), None)
+        if ahead is not None:                    # forecast through the service: its answer is this contact's
+            if ahead[1] is not None:
+                self.get_logger().info(f"contact {contact.contact_id}: answered from its forecast")
+                self._serve(key, ahead[1])
+            else:
+                self.get_logger().info(f"contact {contact.contact_id}: its forecast is being computed, "
+                                       "sent when ready")
+                self._computing.add(key)
+                ahead[2] = True
+            return
         self._computing.add(key)
+        self._submit(contact, (), (), overrides, lambda msg: self._serve(key, msg))
 
-        def answer(msg: ShardArray) -> None:
-            self._computing.discard(key)
-            self._served[key] = msg
-            while len(self._served) > SERVED_CACHE:
-                self._served.popitem(last=False)
-            self.shards_pub.publish(msg)
-        self._submit(contact, (), (), overrides, answer)
+    def _serve(self, key: tuple, msg: ShardArray) -> None:
+        """``msg`` on ``shards``, kept for a repeat of its contact."""
+        self._computing.discard(key)
+        self._served[key] = msg
+        while len(self._served) > SERVED_CACHE:
+            self._served.popitem(last=False)
+        self.shards_pub.publish(msg)
 
     def _on_fracture(self, request: Fracture.Request, reply) -> None:
+        names, values = list(request.override_names), list(request.override_values)
+        overrides = self.node_overrides()
+        ahead = None
+        if not names:                  # as the contact would be computed on `contacts`: kept for it (pre-fracture)
+            key = self._key(request.contact, overrides)
+            ahead = [request.contact, None, False]
+            self._ahead.setdefault(key, []).append(ahead)
+            self._ahead.move_to_end(key)
+            while len(self._ahead) > FORECAST_CACHE:
+                self._ahead.popitem(last=False)
+
         def answer(msg: ShardArray) -> None:
             self.results_pub.publish(msg)             # not on `shards`: that topic answers `contacts` only
             reply.send(Fracture.Response(result=msg))
-        self._submit(request.contact, list(request.override_names), list(request.override_values),
-                     self.node_overrides(), answer)
+            if ahead is not None:
+                ahead[1] = msg
+                if ahead[2]:                          # its contact came while it was computed
+                    self._serve(key, msg)
+        self._submit(request.contact, names, values, overrides, answer)
 
     def destroy_node(self):
         """Stop the workers; the contacts they held are answered as not fractured while the context lives."""

@@ -3,7 +3,8 @@
 Publishes ``contacts`` (ContactEvent), ``shard_poses`` (ShardPoses), ``/clock``, ``shard_markers``
 (MarkerArray) and ``sim_events`` (std_msgs/String, one JSON object per event); subscribes
 ``shards`` (ShardArray). Publishes ``scene`` (SceneDescription, transient local) at the start and after
-a reset. Services ``~/reset``, ``~/pause``, ``~/resume`` (std_srvs/Trigger).
+a reset. Services ``~/reset``, ``~/pause``, ``~/resume`` (std_srvs/Trigger). Client of the fracture node's
+``fracture`` service for forecast contacts (pre-fracture, :mod:`.prefracture`).
 The world runs in its own thread; only that thread touches pybullet.
 """
 
@@ -37,6 +38,7 @@ from .description import describe
 from .clusters import CLUSTER_MIN_SHARDS, CLUSTER_SIZE
 from .materials import world_materials
 from .parameters import RANGES, ranged, refusal
+from .prefracture import Prefracture
 from .scene import SceneError, load_scene
 from .world import World
 
@@ -56,7 +58,7 @@ def default_scene() -> str:
     return str(share_file("glass_sim_node", "config/scenes/demo.yaml", "config/scenes/demo.yaml"))
 
 
-class SimNode(Node):
+class SimNode(Prefracture, Node):
     def __init__(self, **kwargs):
         super().__init__("glass_sim_node", **kwargs)
         self.declare_parameter("scene", default_scene(),
@@ -73,6 +75,10 @@ class SimNode(Node):
         self.declare_parameter("hold_release_speed", 2.0, ranged("hold_release_speed"))
         self.declare_parameter("cluster_min_shards", CLUSTER_MIN_SHARDS, ranged("cluster_min_shards"))
         self.declare_parameter("cluster_size", CLUSTER_SIZE, ranged("cluster_size"))
+        self.declare_parameter("forecast", True, ParameterDescriptor(
+            description="pre-fracture: forecast each free impactor's first contact with a pane, ask the fracture "
+                        "node for its shards ahead and build their bodies before the contact; live"))
+        self.declare_parameter("forecast_horizon", 1.0, ranged("forecast_horizon"))
         self.declare_parameter("exit_when_done", False, ParameterDescriptor(
             description="exit after the scene's duration", read_only=True))
         self.declare_parameter("start_paused", False, ParameterDescriptor(
@@ -119,6 +125,7 @@ class SimNode(Node):
         self._energy_available = self._energy_max = self._energy_last = 0.0    # J, since the first swap
         self._apply_rates(self.get_parameter("pose_rate").value, self.get_parameter("marker_rate").value)
         self._wall_start = time.monotonic()
+        self._init_prefracture()
         self._thread = threading.Thread(target=self._run, name="world", daemon=True)
         self.get_logger().info(f"scene '{self.scene.source}': {len(self.scene.panes)} panes, "
                                f"{len(self.scene.impactors)} impactors, {len(self.scene.static)} static bodies")
@@ -142,6 +149,10 @@ class SimNode(Node):
             self.world.cluster_min_shards = int(values["cluster_min_shards"])
         if "cluster_size" in values:
             self.world.cluster_size = float(values["cluster_size"])
+        if "forecast" in values:
+            self._forecast_on = bool(values["forecast"])
+        if "forecast_horizon" in values:
+            self._horizon = float(values["forecast_horizon"])
         if "real_time" in values:
             self._real_time = bool(values["real_time"])
             self._wall_start = time.monotonic() - self.world.time
@@ -221,6 +232,7 @@ class SimNode(Node):
                     self._received.clear()
                 self._stages.clear()
                 self._moving.clear()
+                self._reset_prefracture()
                 self.world.reset()
                 self._markers.clear()
                 self._shard_sets.clear()
@@ -255,7 +267,9 @@ class SimNode(Node):
             self._on_contact(contact, real_time)
         if real_time or self._waiting:
             self._swap_arrivals()
+        self._forecast_step(real_time)
         if real_time:
+            self._park_in_spare_time(world.time - (time.monotonic() - self._wall_start))
             ahead = world.time - (time.monotonic() - self._wall_start)
             if ahead > 0:
                 time.sleep(ahead)
@@ -293,13 +307,19 @@ class SimNode(Node):
     def _on_contact(self, contact, real_time: bool) -> None:
         world = self.world
         speed = float(abs(np.dot(contact.velocity, contact.normal)))
+        forecast = world.forecast_for(contact)        # pre-fracture: the forecast of this contact, if it holds
         if not world.breaks(contact):
+            if forecast is not None:
+                world.discard(forecast)
             world.bounce(contact)
             self.event("bounce", pane=contact.pane.id, impactor=contact.impactor.id, speed=speed)
             return
-        contact_id = self._session + contact.index + 1
-        seed = self.scene.world.seed * 1_000_003 + contact.index + 1
+        contact_id, seed = self._ids(contact.index)
         msg = contact_to_msg(contact, contact_id, seed)
+        if forecast is not None and forecast.answer is not None:
+            self._forecasts.pop(contact_id, None)
+            self._swap_forecast(contact, contact_id, msg, forecast, speed)
+            return
         with self._lock:
             self._waiting[contact_id] = contact
         contact.published = time.monotonic()
@@ -340,6 +360,21 @@ class SimNode(Node):
             self._wake.clear()
         self._finish(contact_id, contact, arrived, timeout)
 
+    def _swap_forecast(self, contact, contact_id: int, msg, forecast, speed: float) -> None:
+        """The contact as forecast, its answer in: out on ``contacts`` for the record, then the swap at once (no
+        wait for a fracture node: it answered already)."""
+        now = time.monotonic()
+        contact.published = now
+        self._stages[contact_id] = {"detected": now}
+        self.contacts_pub.publish(msg)
+        self._stages[contact_id]["sent"] = time.monotonic()
+        self.get_logger().info(f"contact {contact_id}: '{contact.impactor.id}' on '{contact.pane.id}' at "
+                               f"{contact.time:.4f} s, {speed:.2f} m/s, as forecast ({forecast.parked} bodies "
+                               f"parked, answered {now - forecast.received:.3f} s ago)")
+        self.event("contact", contact_id=contact_id, pane=contact.pane.id, impactor=contact.impactor.id,
+                   contact_time=contact.time, speed=speed, point_world=contact.point_world.tolist(), forecast=True)
+        self._finish(contact_id, contact, forecast.answer, self.get_parameter("swap_timeout").value, forecast)
+
     def _swap_arrivals(self) -> None:
         with self._lock:
             items = list(self._waiting.items())
@@ -352,12 +387,16 @@ class SimNode(Node):
                 self.contacts_pub.publish(contact.message)
                 contact.resend = time.monotonic() + RESEND_INTERVAL
 
-    def _finish(self, contact_id: int, contact, arrived, timeout: float) -> None:
+    def _finish(self, contact_id: int, contact, arrived, timeout: float, forecast=None) -> None:
         with self._lock:
             self._waiting.pop(contact_id, None)
+            self._arrived.pop(contact_id, None)       # a second copy (the forecast's answer and the topic's)
             received = self._received.pop(contact_id, None)
         stages = self._stages.pop(contact_id, {})
         stages.update(received=received, taken=time.monotonic())
+        pending = self._forecasts.pop(contact_id, None)   # asked ahead, not answered in time: no bodies parked
+        if pending is not None:
+            self._forget(pending)
         if arrived is None:
             self.get_logger().warning(f"contact {contact_id}: no shards within {timeout:g} s "
                                       f"(is glass_fracture_node running?); pane '{contact.pane.id}' stays whole")
@@ -376,9 +415,13 @@ class SimNode(Node):
                        speed=float(arrived.parameters.impact_speed),
                        breaking_speed=float(arrived.parameters.breaking_speed.value))
             return
-        shards = shard_set_from_msg(arrived)
+        parked = 0
+        if forecast is not None and forecast.shards is not None:
+            shards, parked = forecast.shards, forecast.parked
+        else:
+            shards = shard_set_from_msg(arrived)
         stages["converted"] = time.monotonic()
-        report = self.world.swap(contact, shards)
+        report = self.world.swap(contact, shards, parked=forecast if parked else None)
         stages["built"] = time.monotonic()
         # each later swap brings its impactor's energy and its pane's height on top of what the world holds
         # a later swap adds its pane's height: every impactor's energy is in the world from the start
@@ -399,14 +442,17 @@ class SimNode(Node):
                      momentum_kept=report.measured_kept.tolist(), momentum_error=report.momentum_error,
                      impactor_velocity_after=report.transfer.impactor_velocity.tolist(),
                      energy_available=report.energy_available, energy_after=report.energy_after,
-                     bonds=report.bonds, fracture_seconds=fracture, stages=stages)
+                     bonds=report.bonds, fracture_seconds=fracture, stages=stages, forecast=forecast is not None,
+                     parked=parked, forecast_lead=(stages["detected"] - forecast.received) if forecast else 0.0)
         self._moving.append((contact_id, event))
 
     def _report_moving(self) -> None:
         """The swap events of shards that have now taken their first step: ``latency`` (s) from the contact to
         the shards moving in the world, and ``stages`` (s each): sent (contact found -> ContactEvent out, with
         discovery), answered (-> ShardArray in: the fracture node's own ``fracture_seconds`` plus both wires),
-        queued (-> the world thread takes it), convert, build (the swap's bodies), first_step."""
+        queued (-> the world thread takes it), convert, build (the swap's bodies), first_step. A forecast contact
+        (``forecast`` true) had its answer ``forecast_lead`` s before it and ``parked`` bodies built: answered,
+        queued and convert are then ~0 and build is giving the parked bodies their motion plus building the rest."""
         now = time.monotonic()
         for _, event in self._moving:
             t = event["stages"]

@@ -31,6 +31,8 @@ RANGES: dict[str, Range] = {
     "hold_release_speed": Range(0.0, 1e4, "m/s", "m/s: framed edge shards given more leave the frame"),
     "cluster_min_shards": Range(1, 1e9, "shards", "diced (tempered) panes of at least this many fragments move as "
                                 "clusters until they strike something; takes effect at the next swap"),
+    "forecast_horizon": Range(0.01, 10.0, "s", "s of sim time a free impactor's path is forecast ahead for its "
+                              "first contact with a pane (pre-fracture); live"),
     "cluster_size": Range(0.005, 10.0, "m", "m, edge of the grid cells that group a diced pane's fragments into "
                           "clusters; takes effect at the next swap"),
 }

@@ -17,6 +17,7 @@ from .bonds import Bonds
 from .clusters import Clusters
 from .frame import HOLD_CHECK, Frame
 from .impactors import Impactors
+from .parked import Parked
 from .readout import Readout
 from .records import Contact, _Pane, _ShardBodies
 from .rest import SLEEP_CHECK, Rest
@@ -32,7 +33,7 @@ SPLIT_BELOW = 0.0
 
 
 
-class World(Impactors, Swap, Clusters, Rest, Frame, Bonds, Readout):
+class World(Impactors, Swap, Parked, Clusters, Rest, Frame, Bonds, Readout):
     """A scene in pybullet. ``step()`` advances one physics step and returns new contacts."""
 
     def __init__(self, scene: Scene, materials: dict[str, dict], breaking_speed: float = 0.0,
@@ -53,11 +54,7 @@ class World(Impactors, Swap, Clusters, Rest, Frame, Bonds, Readout):
         p.resetSimulation(physicsClientId=c)
         w = self.scene.world
         self.dt = 1.0 / w.physics_rate
-        p.setPhysicsEngineParameter(fixedTimeStep=self.dt, numSubSteps=w.substeps,
-                                    numSolverIterations=w.solver_iterations,
-                                    deterministicOverlappingPairs=1, erp=CONTACT_ERP, contactERP=CONTACT_ERP,
-                                    splitImpulsePenetrationThreshold=SPLIT_BELOW, physicsClientId=c)
-        p.setGravity(*w.gravity, physicsClientId=c)
+        self._engine(c)
         self.time = 0.0
         self.steps = 0
         self._checks = 0
@@ -92,6 +89,16 @@ class World(Impactors, Swap, Clusters, Rest, Frame, Bonds, Readout):
         # laminated panes: ball joint -> (body a, body b, strength N); bonded body -> [joints, mass kg, velocity m/s]
         self.bond_joints: dict[int, tuple[int, int, float]] = {}
         self.bonded: dict[int, list] = {}
+        self._reset_forecasts()           # pre-fracture (world/parked.py)
+
+    def _engine(self, client: int) -> None:
+        """The scene's engine settings and gravity in ``client`` (this world, or the forecast's shadow world)."""
+        w = self.scene.world
+        pybullet.setPhysicsEngineParameter(fixedTimeStep=1.0 / w.physics_rate, numSubSteps=w.substeps,
+                                           numSolverIterations=w.solver_iterations, deterministicOverlappingPairs=1,
+                                           erp=CONTACT_ERP, contactERP=CONTACT_ERP,
+                                           splitImpulsePenetrationThreshold=SPLIT_BELOW, physicsClientId=client)
+        pybullet.setGravity(*w.gravity, physicsClientId=client)
 
     def _add_pane(self, spec: PaneSpec) -> _Pane:
         p, c = pybullet, self.client
@@ -164,6 +171,8 @@ class World(Impactors, Swap, Clusters, Rest, Frame, Bonds, Readout):
             hit = self._first_contact(imp, p0, v0, p1, v1, t0)
             if hit is not None:
                 contacts.append(hit)
+        if self.forecasts:
+            self._follow_forecasts(contacts)
         return contacts
 
 
@@ -187,4 +196,5 @@ class World(Impactors, Swap, Clusters, Rest, Frame, Bonds, Readout):
         if self.client is not None and pybullet.isConnected(self.client):
             pybullet.disconnect(self.client)
         self.client = None
+        self._close_shadow()
         self._meshes.cleanup()

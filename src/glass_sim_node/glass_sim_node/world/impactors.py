@@ -12,7 +12,7 @@ from glass_fracture_api.frames import quaternion_matrix
 
 from .. import mesh_pane
 from ..scene import ImpactorSpec
-from .records import Contact, _Impactor, _Pane
+from .records import Contact, _Impactor
 
 #: m: impactor features within this of the deepest one touch together (a box face, a capsule's side)
 CONTACT_FEATURE = 1e-6
@@ -21,14 +21,9 @@ CONTACT_FEATURE = 1e-6
 class Impactors:
     """World mixin: adding impactors, their keyframes, the swept contact test and what a contact does to them."""
 
-    def _mesh_hit(self, pane: _Pane, imp: _Impactor, a: np.ndarray, b: np.ndarray):
-        """(tau, point on the struck face, unit normal towards the impactor), pane frame, or None: a curved pane."""
-        vertices, triangles = pane.spec.mesh
-        return mesh_pane.first_touch(vertices, triangles, self._mesh_normals[pane.spec.id],
-                                     mesh_pane.touch_thickness(pane.spec), imp.spec.radius, a, b)
-
-    def _add_impactor(self, spec: ImpactorSpec) -> _Impactor:
-        p, c = pybullet, self.client
+    def _add_impactor(self, spec: ImpactorSpec, client: int | None = None) -> _Impactor:
+        """The impactor's body in this world (or in ``client``: the forecast's shadow world, world/parked.py)."""
+        p, c = pybullet, self.client if client is None else client
         if spec.shape == "sphere":
             shape = p.createCollisionShape(p.GEOM_SPHERE, radius=spec.radius, physicsClientId=c)
         elif spec.shape == "box":
@@ -71,17 +66,30 @@ class Impactors:
 
 
     def _first_contact(self, imp: _Impactor, p0, v0, p1, v1, t0) -> Contact | None:
-        """Swept test of the impactor's own shape against each intact pane's slab during the step.
+        """The first contact of the impactor with an intact pane during the step (:meth:`_sweep`); the impactor
+        goes back to where it touched, with the speed it had there."""
+        _, quat = pybullet.getBasePositionAndOrientation(imp.body, physicsClientId=self.client)
+        contact = self._sweep(imp.spec, quat, p0, v0, p1, v1, t0, self.contacts_made)
+        if contact is None:
+            return None
+        pybullet.resetBasePositionAndOrientation(imp.body, contact.centre.tolist(), quat,
+                                                 physicsClientId=self.client)
+        pybullet.resetBaseVelocity(imp.body, contact.velocity.tolist(), [0, 0, 0], physicsClientId=self.client)
+        self.contacts_made += 1
+        return contact
+
+    def _sweep(self, spec: ImpactorSpec, quat, p0, v0, p1, v1, t0: float, index: int) -> Contact | None:
+        """Swept test of the impactor's own shape against each intact pane's slab during the step; no side effects
+        (the forecast, world/parked.py, runs it on a shadow path).
 
         The shape is its support points (box corners, mesh vertices, capsule or sphere centres; body frame)
-        grown by its rounding radius, at its orientation at the start of the step. The contact is where its
-        deepest feature towards the pane reaches the pane's face, if that point lies on the pane.
+        grown by its rounding radius, at its orientation ``quat`` (xyzw) at the end of the step. The contact is
+        where its deepest feature towards the pane reaches the pane's face, if that point lies on the pane.
         """
         best = None
         if not any(pane.intact and not pane.pending for pane in self.panes):
             return None
-        _, quat = pybullet.getBasePositionAndOrientation(imp.body, physicsClientId=self.client)
-        offsets = imp.spec.support @ quaternion_matrix(quat).T              # world frame, from the centre (m)
+        offsets = spec.support @ quaternion_matrix(quat).T                   # world frame, from the centre (m)
         for pane in self.panes:
             if not pane.intact or pane.pending:
                 continue
@@ -89,15 +97,16 @@ class Impactors:
             a = rot.T @ (p0 - origin)
             b = rot.T @ (p1 - origin)
             if pane.spec.mesh is not None:
-                hit = self._mesh_hit(pane, imp, a, b)
+                hit = mesh_pane.first_touch(*pane.spec.mesh, self._mesh_normals[pane.spec.id],
+                                            mesh_pane.touch_thickness(pane.spec), spec.radius, a, b)
                 if hit is not None and (best is None or hit[0] < best[0]):
                     tau = hit[0]
-                    best = (tau, pane, hit[1], v0 + tau * (v1 - v0), p0 + tau * (p1 - p0), hit[2], imp.spec.radius)
+                    best = (tau, pane, hit[1], v0 + tau * (v1 - v0), p0 + tau * (p1 - p0), hit[2], spec.radius)
                 continue
             local = offsets @ rot                                            # pane frame offsets
             side = math.copysign(1.0, a[2])
             reach = -side * local[:, 2]                                      # towards the pane (m)
-            half = pane.spec.thickness / 2 + float(reach.max()) + imp.spec.rounding
+            half = pane.spec.thickness / 2 + float(reach.max()) + spec.rounding
             if side * a[2] <= half:       # already inside the slab: beside the pane, not in front of it
                 continue
             if side * b[2] > half:
@@ -113,20 +122,13 @@ class Impactors:
             surface = np.array([point[0], point[1], side * pane.spec.thickness / 2])
             spread = float(np.linalg.norm(deepest[:, :2] - deepest[:, :2].mean(axis=0), axis=1).max())
             best = (tau, pane, surface, velocity, p0 + tau * (p1 - p0), np.array([0.0, 0.0, side]),
-                    spread + imp.spec.rounding)
+                    spread + spec.rounding)
         if best is None:
             return None
         tau, pane, surface, velocity, centre, normal_pane, radius = best
-        # the impactor goes back to where it touched, with the speed it had there
-        orientation = pybullet.getBasePositionAndOrientation(imp.body, physicsClientId=self.client)[1]
-        pybullet.resetBasePositionAndOrientation(imp.body, centre.tolist(), orientation,
-                                                 physicsClientId=self.client)
-        pybullet.resetBaseVelocity(imp.body, velocity.tolist(), [0, 0, 0], physicsClientId=self.client)
         normal = pane.rotation @ normal_pane
-        contact = Contact(t0 + tau * self.dt, pane.spec, imp.spec, pane.rotation @ surface + pane.spec.pose.position,
-                          surface, normal, velocity, self.contacts_made, radius)
-        self.contacts_made += 1
-        return contact
+        return Contact(t0 + tau * self.dt, pane.spec, spec, pane.rotation @ surface + pane.spec.pose.position,
+                       surface, normal, velocity, index, radius, centre=centre)
 
     def _imp(self, spec: ImpactorSpec) -> _Impactor:
         return next(i for i in self.impactors if i.spec is spec)

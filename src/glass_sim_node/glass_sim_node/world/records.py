@@ -27,6 +27,7 @@ class Contact:
     velocity: np.ndarray          # (3,) m/s, impactor relative to the pane, world frame
     index: int                    # 0, 1, ... in the order contacts happened
     radius: float = 0.0           # m, radius of the contact patch: the impactor's features touching first
+    centre: np.ndarray | None = None   # (3,) m, world: the impactor's centre when it touches
     # bookkeeping of whoever handles the contact (wall-clock s; the message sent for it)
     published: float = 0.0
     deadline: float = 0.0

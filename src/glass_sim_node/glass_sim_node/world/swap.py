@@ -30,8 +30,12 @@ CONTACT_BREAKING, BULLET_BREAKING = 0.002, 0.02
 class Swap:
     """World mixin: building shard bodies at the swap and freeing them when the dicing front passes."""
 
-    def swap(self, contact: Contact, shards: ShardSet) -> SwapReport:
-        """Replace the struck pane by its shards and share the impactor's momentum with them."""
+    def swap(self, contact: Contact, shards: ShardSet, parked=None) -> SwapReport:
+        """Replace the struck pane by its shards and share the impactor's momentum with them.
+
+        ``parked``: the bodies of these shards built ahead by the forecast (world/parked.py), static and without
+        collision pairs; each is given here exactly what a body built now would get, the rest are built now.
+        """
         p, c = pybullet, self.client
         self.release(contact)
         pane = self._pane(contact.pane)
@@ -43,9 +47,7 @@ class Swap:
         p.removeBody(pane.body, physicsClientId=c)
         pane.body, pane.intact = None, False
         material = self._material(pane.spec)
-        rot, origin = pane.rotation, pane.spec.pose.position
         n = len(shards.meshes)
-        axes = np.empty((n, 3, 3))
         bodies = []
         # who is touched: shards whose outline comes within the contact patch
         impact = shapely.Point(contact.point_pane[0], contact.point_pane[1])
@@ -61,36 +63,31 @@ class Swap:
         transfer = distribute(contact.impactor.mass, contact.velocity, contact.normal, shards.mass, distances,
                               touched, shards.force_falloff)
         if self._clustering(shards, found, pane):       # diced panes of thousands of fragments (world/clusters.py)
+            if parked is not None:
+                self.discard(parked)
             return self._swap_clusters(contact, shards, pane, imp, transfer, available, pane_energy)
         if len(found):          # a laminated sheet: the tight threshold before its bodies (world/clusters.py)
             self._contact_breaking(CONTACT_BREAKING)
         held = 0
         hull_vertices = []
-        moments, axes = principal_frame(shards.inertia)
-        world_rots = rot @ axes
-        orientations = matrix_quaternion(world_rots).reshape(n, 4).tolist()
-        positions = shards.centroid @ rot.T + origin
+        moments, axes, world_rots, orientations, positions = self._shard_frames(pane, shards)
         speeds = np.linalg.norm(transfer.shard_velocities, axis=1)
-        friction, restitution = material.get("friction", 0.9), material.get("restitution", 0.3)
         release = shards.release_time if shards.release_time is not None and len(shards.release_time) == n else None
-        for i, (vertices, triangles, kinds) in enumerate(shards.meshes):
-            if pane.spec.mesh is not None:      # a curved shard: its flat pieces in its own plane, through its sag
-                prisms = mesh_pane.curved_pieces(vertices, triangles, kinds, shards.centroid[i], shards.inertia[i],
-                                                 SHARD_MARGIN)
-            elif shards.pieces is not None:
-                prisms = shards.pieces[i]
-            else:
-                prisms = self._own_pieces(vertices, triangles, kinds)
-            shape, hull = self._collision_shape([(q - shards.centroid[i]) @ axes[i] for q in prisms])
-            hull_vertices.append(hull)
+        for i, kinds in enumerate(m[2] for m in shards.meshes):
             mass = float(shards.mass[i])
-            body = p.createMultiBody(mass, shape, basePosition=positions[i].tolist(), baseOrientation=orientations[i],
-                                     useMaximalCoordinates=True, physicsClientId=c)
-            # pybullet zeroes a maximal-coordinate body's mass when the inertia comes without it
-            p.changeDynamics(body, -1, mass=mass, localInertiaDiagonal=moments[i].tolist(),
-                             collisionMargin=SHARD_MARGIN, lateralFriction=friction, restitution=restitution,
-                             activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING, rollingFriction=ROLLING_FRICTION,
-                             spinningFriction=ROLLING_FRICTION, physicsClientId=c)
+            body, hull = parked.take(i) if parked is not None else (None, None)
+            if body is None:
+                shape, hull = self._shard_shape(pane, shards, i, axes[i])
+                body = p.createMultiBody(mass, shape, basePosition=positions[i].tolist(),
+                                         baseOrientation=orientations[i], useMaximalCoordinates=True,
+                                         physicsClientId=c)
+                # pybullet zeroes a maximal-coordinate body's mass when the inertia comes without it
+                p.changeDynamics(body, -1, mass=mass, localInertiaDiagonal=moments[i].tolist(),
+                                 activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING,
+                                 **self._shard_dynamics(material), physicsClientId=c)
+            else:
+                self._unpark(body, mass, moments[i])
+            hull_vertices.append(hull)
             p.resetBaseVelocity(body, transfer.shard_velocities[i].tolist(), [0, 0, 0], physicsClientId=c)
             if release is not None and release[i] > 0.5 * self.dt:   # held in place until the front frees it
                 self.releasing.append((contact.time + float(release[i]), body, mass, moments[i],
@@ -112,6 +109,35 @@ class Swap:
         return SwapReport(shards.contact_id, n, held, transfer, measured_given, measured_kept, available,
                           pane_energy, self.energy(), bonds)
 
+
+    @staticmethod
+    def _shard_frames(pane, shards: ShardSet):
+        """(principal moments (n, 3) kg m^2, principal axes (n, 3, 3) pane frame, their world rotations, body
+        orientations (n lists xyzw), body positions (n, 3) m world) of the shards of ``pane``."""
+        rot, origin = pane.rotation, pane.spec.pose.position
+        moments, axes = principal_frame(shards.inertia)
+        world_rots = rot @ axes
+        orientations = matrix_quaternion(world_rots).reshape(len(shards.mass), 4).tolist()
+        return moments, axes, world_rots, orientations, shards.centroid @ rot.T + origin
+
+    def _shard_shape(self, pane, shards: ShardSet, i: int, axes: np.ndarray) -> tuple[int, np.ndarray]:
+        """Shard ``i``'s collision shape on its principal ``axes`` and its hull vertices (body frame, m)."""
+        vertices, triangles, kinds = shards.meshes[i]
+        if pane.spec.mesh is not None:      # a curved shard: its flat pieces in its own plane, through its sag
+            prisms = mesh_pane.curved_pieces(vertices, triangles, kinds, shards.centroid[i], shards.inertia[i],
+                                             SHARD_MARGIN)
+        elif shards.pieces is not None:
+            prisms = shards.pieces[i]
+        else:
+            prisms = self._own_pieces(vertices, triangles, kinds)
+        return self._collision_shape([(q - shards.centroid[i]) @ axes for q in prisms])
+
+    @staticmethod
+    def _shard_dynamics(material: dict) -> dict:
+        """changeDynamics arguments every shard body gets, besides its mass and inertia."""
+        return dict(collisionMargin=SHARD_MARGIN, lateralFriction=material.get("friction", 0.9),
+                    restitution=material.get("restitution", 0.3), rollingFriction=ROLLING_FRICTION,
+                    spinningFriction=ROLLING_FRICTION)
 
     def _release_due(self) -> None:
         """Shards whose release time has come move, with the velocity the impact gave them."""

@@ -1,0 +1,133 @@
+"""The sim node's pre-fracture: forecast contacts sent ahead to the fracture node, their answers parked.
+
+The ROS side of :mod:`.world.parked`. While an impactor flies freely the world forecasts its first contact with a
+pane (``forecast_horizon`` s of sim time ahead, tried again every FORECAST_EVERY s while there is none); the
+forecast contact goes to the fracture node through its ``fracture`` service (a Fracture request without
+overrides, so nothing appears on ``shards``), with the contact id and seed the real contact will have. The
+answer's shards are parked in the world: in real time a few bodies per step, in the time the step would sleep;
+in lockstep the world waits for the answer at the forecast and parks every body at once (the same sim step each
+run, so a lockstep run stays deterministic).
+
+At the real contact a forecast that equals it to rounding (:func:`World.forecast_for`) is used at once: the
+ContactEvent still goes out on ``contacts`` (recorders see it; the fracture node answers it on ``shards`` from
+its copy of the forecast's answer, which the sim then ignores: the contact is no longer waiting), and the swap
+takes the parked bodies. A forecast still unanswered at the contact lets the contact wait as always; its answer
+counts when it comes first. The fracture node may die after answering: the swap needs nothing more from it.
+
+Parameters (both live, from the next step): ``forecast`` (bool; off discards every forecast and its bodies) and
+``forecast_horizon`` (s).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+from glass_fracture_msgs_py.srv import Fracture
+
+from .convert import contact_to_msg, shard_set_from_msg
+
+#: s of sim time between forecast attempts for an impactor without one (none found, or the last one voided)
+FORECAST_EVERY = 0.1
+#: s of wall clock a real-time step keeps free after parking, before its next step is due
+PARK_MARGIN = 0.0005
+
+
+class Prefracture:
+    """SimNode mixin: forecasts, their requests and answers, parking in the world's spare time."""
+
+    def _init_prefracture(self) -> None:
+        self.fracture_client = self.create_client(Fracture, "fracture")
+        self._forecast_on = bool(self.get_parameter("forecast").value)
+        self._horizon = float(self.get_parameter("forecast_horizon").value)
+        self._forecasts: dict[int, object] = {}      # contact id -> world Forecast asked for (or being used)
+        self._next_forecast: dict[int, int] = {}     # id(impactor spec) -> world step of the next attempt
+
+    def _reset_prefracture(self) -> None:
+        for f in self._forecasts.values():
+            self._forget(f)
+        self._forecasts.clear()
+        self._next_forecast.clear()
+
+    def _ids(self, index: int) -> tuple[int, int]:
+        """(contact id, pattern seed) of the world's contact number ``index``."""
+        return self._session + index + 1, self.scene.world.seed * 1_000_003 + index + 1
+
+    # -- the world thread -------------------------------------------------------------------------------
+    def _forecast_step(self, real_time: bool) -> None:
+        """After a step: drop voided forecasts, park answered ones, ask for new ones (lockstep: wait and park)."""
+        world = self.world
+        if not self._forecast_on:
+            for f in list(world.forecasts):
+                world.drop(f, "forecast switched off")
+        for cid, f in list(self._forecasts.items()):
+            if f.void:
+                self._forecasts.pop(cid)
+                self._forget(f)
+                self.event("forecast_void", contact_id=cid, reason=f.void)
+            elif f.answer is not None and not f.handled and f in world.forecasts:
+                self._park(f)
+        if not self._forecast_on:
+            return
+        every = max(1, round(FORECAST_EVERY / world.dt))
+        for imp in world.impactors:
+            key = id(imp.spec)
+            if world.steps < self._next_forecast.get(key, 0) or any(f.contact.impactor is imp.spec
+                                                                    for f in world.forecasts):
+                continue
+            self._next_forecast[key] = world.steps + every
+            if not self.fracture_client.service_is_ready():
+                continue
+            f = world.forecast(imp.spec, self._horizon)
+            if f is None or not world.breaks(f.contact):
+                continue                       # none, or it would bounce: the contact path alone
+            self._ask(f)
+            if not real_time:                  # lockstep: wait here, park every body now
+                deadline = time.monotonic() + self.get_parameter("swap_timeout").value
+                while f.answer is None and time.monotonic() < deadline and not self._stop:
+                    self._wake.wait(0.05)
+                    self._wake.clear()
+                if f.answer is not None:
+                    self._park(f)
+        if not real_time and world.parking():
+            world.park_some(math.inf)
+
+    def _ask(self, f) -> None:
+        f.contact_id, seed = self._ids(f.contact.index)
+        msg = contact_to_msg(f.contact, f.contact_id, seed)
+        self._forecasts[f.contact_id] = f
+        f.future = self.fracture_client.call_async(Fracture.Request(contact=msg))
+        f.future.add_done_callback(lambda future, f=f: self._on_forecast_answer(f, future))
+        self.event("forecast", contact_id=f.contact_id, pane=f.contact.pane.id, impactor=f.contact.impactor.id,
+                   contact_time=f.contact.time, horizon=self._horizon)
+
+    def _park(self, f) -> None:
+        """The answer's shards to the world, to be parked (a failure or a holding pane parks nothing)."""
+        f.handled = True
+        answer = f.answer
+        if answer.success and len(answer.vertex_offsets):
+            bodies = self.world.park(f, shard_set_from_msg(answer))
+            self.event("forecast_answered", contact_id=f.contact_id, shards=len(f.shards.mass), parking=bodies)
+
+    def _forget(self, f) -> None:
+        future = getattr(f, "future", None)
+        if future is not None and not future.done():
+            self.fracture_client.remove_pending_request(future)
+            future.cancel()
+
+    def _park_in_spare_time(self, ahead: float) -> None:
+        """Real time: park bodies for ``ahead`` s less PARK_MARGIN, the time this step would sleep."""
+        if ahead > PARK_MARGIN and self.world.parking():
+            self.world.park_some(time.monotonic() + ahead - PARK_MARGIN)
+
+    # -- the executor thread ----------------------------------------------------------------------------
+    def _on_forecast_answer(self, f, future) -> None:
+        if future.cancelled() or future.exception() is not None:
+            return
+        with self._lock:
+            f.answer = future.result().result
+            f.received = time.monotonic()
+            if f.contact_id in self._waiting:  # its contact came first and waits: the answer is the same
+                self._arrived.setdefault(f.contact_id, f.answer)
+                self._received.setdefault(f.contact_id, f.received)
+        self._wake.set()
