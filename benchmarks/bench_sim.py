@@ -10,7 +10,11 @@
    process actually receives, and the latency from the contact to the shards moving in the world (the end
    of their first step), with the sim's stages: sent (contact found -> ContactEvent out), answered (-> its
    ShardArray in; the fracture node's own compute time is given apart), queued (-> the world thread takes
-   it), convert, build (the swap's bodies), first_step.
+   it), convert, build (the swap's bodies), first_step. The ball is thrown level from --lead s of flight
+   (default 0.9 s, inside the sim's 1 s forecast horizon) to the demo's contact point at 30 m/s: with the
+   forecast on (the sim's default, pre-fracture) the shards are asked for and parked during the flight, and
+   build is then giving the parked bodies their motion (and building those not parked in time); the same run
+   with forecast:=false gives the path without it.
 3. A laminated tempered pane (0.2 m square, two 3 mm tempered plies: about 2,100 shards and 4,400 interlayer
    joints) struck at 10 m/s: median world step after the swap, the sheet's share of it, the real-time factor
    (target >= 0.05); the sim runs a world holding a sheet at a 2 mm contact breaking threshold (Bullet's
@@ -115,18 +119,23 @@ def overhead(radials: int, concentrics: int, sim_seconds: float):
         context.try_shutdown()
 
 
-def delivered(radials: int, concentrics: int, domain: int, tmp: pathlib.Path, seconds: float = 3.0):
+def delivered(radials: int, concentrics: int, domain: int, tmp: pathlib.Path, seconds: float = 3.0,
+              forecast: bool = True, lead: float = 0.9):
     params = tmp / f"fracture_{radials}.yaml"
     params.write_text(f"fracture_node:\n  ros__parameters:\n    radials: {radials}\n    concentrics: {concentrics}\n")
     scene = yaml.safe_load((ROOT / "config" / "scenes" / "demo.yaml").read_text())
     scene["world"]["duration"] = 1000.0
+    ball = scene["impactors"][0]             # thrown level, `lead` s from the demo's contact point, at 30 m/s
+    g = -float(scene["world"]["gravity"][2])
+    ball["pose"]["position"] = [0.08, -30.0 * lead, 1.30 + 0.5 * g * lead * lead]
+    ball["velocity"] = [0.0, 30.0, 0.0]
     scene_path = tmp / "scene.yaml"
     scene_path.write_text(yaml.safe_dump(scene))
     fracture = ros2_run("glass_fracture_node", "fracture_node", "--ros-args", "--params-file", str(params),
                         domain_id=domain, log_path=tmp / "fracture.log")
     sim = ros2_run("glass_sim_node", "sim_node", "--ros-args", "-p", f"scene:={scene_path}", "-p", "real_time:=true",
                    "-p", "start_paused:=true", "-p", "marker_rate:=0.0", "-p", "swap_timeout:=60.0",
-                   domain_id=domain, log_path=tmp / "sim.log")
+                   "-p", f"forecast:={str(forecast).lower()}", domain_id=domain, log_path=tmp / "sim.log")
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=domain)
     node = rclpy.create_node("bench_listener", context=context)
@@ -153,7 +162,7 @@ def delivered(radials: int, concentrics: int, domain: int, tmp: pathlib.Path, se
             executor.spin_once(timeout_sec=0.01)
         window = [a for a in arrivals if a >= start]
         rate = len(window) / seconds
-        return rate, swap["latency"], swap["shards"], swap["stages"], swap["fracture_seconds"]
+        return rate, swap["latency"], swap["shards"], swap["stages"], swap["fracture_seconds"], swap.get("parked", 0)
     finally:
         node.destroy_node()
         context.try_shutdown()
@@ -259,6 +268,8 @@ def main() -> int:
                         help="radials x concentrics to run, comma separated (default: all three)")
     parser.add_argument("--tempered", type=float, default=2.0, metavar="SECONDS",
                         help="s after the break of the 16,000-fragment tempered pane to step (0 = skip it)")
+    parser.add_argument("--lead", type=float, default=0.9, metavar="SECONDS",
+                        help="s of the ball's flight before the contact in the two-process runs (default 0.9)")
     parser.add_argument("--laminated", choices=("on", "off", "only"), default="on",
                         help="the laminated tempered pane's case (default: on, after the others)")
     args = parser.parse_args()
@@ -280,26 +291,35 @@ def main() -> int:
                   + ", ".join(f"{k} {1000 * v:.0f}" for k, v in parts.items()) + " ms), "
                   f"pile at {REST_AFTER:g} s {1000 * rest:.2f} ms/step = {100 * rest / dt:.1f} % of a step "
                   f"({100 * resting:.0f} % resting)", flush=True)
-            rate, latency, _, stages, fracture = delivered(radials, concentrics, domain, pathlib.Path(tmp))
-            split = ", ".join(f"{name} {1000 * value:.0f}" for name, value in stages.items())
-            print(f"[bench] {radials} x {concentrics}: shard_poses delivered {rate:.1f} Hz (asked 60), "
-                  f"contact -> shards moving in the world {1000 * latency:.0f} ms ({split} ms; of 'answered' "
-                  f"the fracture itself {1000 * fracture:.0f} ms)", flush=True)
-            rows.append((radials, concentrics, shards, bare, tick, dt, rate, latency, swap_s, rest, stages))
+            runs = {}
+            for forecast in (True, False):
+                rate, latency, _, stages, fracture, parked = delivered(radials, concentrics, domain, pathlib.Path(tmp),
+                                                                       forecast=forecast, lead=args.lead)
+                runs[forecast] = (rate, latency, stages)
+                split = ", ".join(f"{name} {1000 * value:.0f}" for name, value in stages.items())
+                print(f"[bench] {radials} x {concentrics}, forecast {'on' if forecast else 'off'}: shard_poses "
+                      f"delivered {rate:.1f} Hz (asked 60), contact -> shards moving in the world "
+                      f"{1000 * latency:.0f} ms ({split} ms; of 'answered' the fracture itself "
+                      f"{1000 * fracture:.0f} ms; {parked} bodies parked ahead)", flush=True)
+            rate, latency, stages = runs[True]
+            rows.append((radials, concentrics, shards, bare, tick, dt, rate, latency, swap_s, rest, stages,
+                         runs[False][1], runs[False][2]))
     lines = [f"Machine: {machine()}. Physics 240 Hz; the first 2 s / 1 s / 0.4 s after the break; "
              "medians over single steps taken in ABBA order (bare, node, node, bare, ...); the pile "
              f"{REST_AFTER:g} s after the break: median of {REST_STEPS} node steps.", "",
              "| pattern | shards | bare pybullet ms/step | node ms/step | overhead ratio | real-time factor "
              "| pile at rest, share of a step | contact -> shards in world, in process ms "
-             "| shard_poses delivered (asked 60 Hz) | contact -> shards in world, two processes ms |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
-    for radials, concentrics, shards, bare, tick, dt, rate, latency, swap_s, rest, _ in rows:
+             "| shard_poses delivered (asked 60 Hz) | contact -> shards in world, two processes, forecast ms "
+             "| same, forecast off ms |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for radials, concentrics, shards, bare, tick, dt, rate, latency, swap_s, rest, _, plain, _ in rows:
         lines.append(f"| {radials} x {concentrics} | {shards} | {1000 * bare:.2f} | {1000 * tick:.2f} | "
                      f"{tick / bare:.3f} | {dt / tick:.2f} | {100 * rest / dt:.1f} % | {1000 * swap_s:.0f} | "
-                     f"{rate:.1f} Hz | {1000 * latency:.0f} |")
-    lines += ["", "Two processes, contact -> shards moving, per stage (ms): "
-              + "; ".join(f"{row[2]} shards: " + ", ".join(f"{k} {1000 * v:.0f}" for k, v in row[10].items())
-                          for row in rows)]
+                     f"{rate:.1f} Hz | {1000 * latency:.0f} | {1000 * plain:.0f} |")
+    for label, column in (("forecast (pre-fracture)", 10), ("forecast off", 12)):
+        lines += ["", f"Two processes, {label}, contact -> shards moving, per stage (ms): "
+                  + "; ".join(f"{row[2]} shards: " + ", ".join(f"{k} {1000 * v:.0f}" for k, v in row[column].items())
+                              for row in rows)]
     if args.tempered > 0:
         n, fracture_s, swap_s, dt, ticks, windows = tempered(args.tempered)
         print(f"[bench] tempered 1 m^2, N50 = 40: {n} fragments, fracture {1000 * fracture_s:.0f} ms, swap "

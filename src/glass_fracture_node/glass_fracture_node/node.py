@@ -119,7 +119,8 @@ class FractureNode(Node):
         # contact still being computed is dropped: its shards are published once, when ready.
         self._served: collections.OrderedDict = collections.OrderedDict()
         self._computing: set = set()
-        # service requests without overrides: key -> [[contact, answer or None, publish on `shards` when ready]]
+        # service requests without overrides: key -> [[contact, answer or None, publish on `shards` when ready,
+        # the replies waiting for it]]
         self._ahead: collections.OrderedDict = collections.OrderedDict()
         self.get_logger().info(f"ready: {len(self.materials)} materials, {len(PARAMETERS)} overridable parameters")
 
@@ -343,7 +344,14 @@ class FractureNode(Node):
         ahead = None
         if not names:                  # as the contact would be computed on `contacts`: kept for it (pre-fracture)
             key = self._key(request.contact, overrides)
-            ahead = [request.contact, None, False]
+            ahead = next((e for e in self._ahead.get(key, ()) if same_contact(e[0], request.contact)), None)
+            if ahead is not None:      # a repeat (its first reply may have been lost to discovery)
+                if ahead[1] is not None:
+                    reply.send(Fracture.Response(result=ahead[1]))
+                else:
+                    ahead[3].append(reply)
+                return
+            ahead = [request.contact, None, False, [reply]]
             self._ahead.setdefault(key, []).append(ahead)
             self._ahead.move_to_end(key)
             while len(self._ahead) > FORECAST_CACHE:
@@ -351,11 +359,15 @@ class FractureNode(Node):
 
         def answer(msg: ShardArray) -> None:
             self.results_pub.publish(msg)             # not on `shards`: that topic answers `contacts` only
-            reply.send(Fracture.Response(result=msg))
-            if ahead is not None:
-                ahead[1] = msg
-                if ahead[2]:                          # its contact came while it was computed
-                    self._serve(key, msg)
+            if ahead is None:
+                reply.send(Fracture.Response(result=msg))
+                return
+            ahead[1] = msg
+            for waiting in ahead[3]:
+                waiting.send(Fracture.Response(result=msg))
+            ahead[3].clear()
+            if ahead[2]:                              # its contact came while it was computed
+                self._serve(key, msg)
         self._submit(request.contact, names, values, overrides, answer)
 
     def destroy_node(self):

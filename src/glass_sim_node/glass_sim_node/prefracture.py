@@ -27,6 +27,10 @@ from glass_fracture_msgs_py.srv import Fracture
 
 from .convert import contact_to_msg, shard_set_from_msg
 
+#: s between repeats of an unanswered forecast request (a reply can be lost while discovery completes; the
+#: fracture node answers a repeat from the same computation)
+RESEND_INTERVAL = 1.0
+
 #: s of sim time between forecast attempts for an impactor without one (none found, or the last one voided)
 FORECAST_EVERY = 0.1
 #: s of wall clock a real-time step keeps free after parking, before its next step is due
@@ -67,6 +71,8 @@ class Prefracture:
                 self.event("forecast_void", contact_id=cid, reason=f.void)
             elif f.answer is not None and not f.handled and f in world.forecasts:
                 self._park(f)
+            elif f.answer is None and time.monotonic() >= f.resend:
+                self._request(f)
         if not self._forecast_on:
             return
         every = max(1, round(FORECAST_EVERY / world.dt))
@@ -87,6 +93,8 @@ class Prefracture:
                 while f.answer is None and time.monotonic() < deadline and not self._stop:
                     self._wake.wait(0.05)
                     self._wake.clear()
+                    if f.answer is None and time.monotonic() >= f.resend:
+                        self._request(f)
                 if f.answer is not None:
                     self._park(f)
         if not real_time and world.parking():
@@ -94,12 +102,17 @@ class Prefracture:
 
     def _ask(self, f) -> None:
         f.contact_id, seed = self._ids(f.contact.index)
-        msg = contact_to_msg(f.contact, f.contact_id, seed)
+        f.message = contact_to_msg(f.contact, f.contact_id, seed)
         self._forecasts[f.contact_id] = f
-        f.future = self.fracture_client.call_async(Fracture.Request(contact=msg))
-        f.future.add_done_callback(lambda future, f=f: self._on_forecast_answer(f, future))
+        self._request(f)
         self.event("forecast", contact_id=f.contact_id, pane=f.contact.pane.id, impactor=f.contact.impactor.id,
                    contact_time=f.contact.time, horizon=self._horizon)
+
+    def _request(self, f) -> None:
+        future = self.fracture_client.call_async(Fracture.Request(contact=f.message))
+        future.add_done_callback(lambda done, f=f: self._on_forecast_answer(f, done))
+        f.futures.append(future)
+        f.resend = time.monotonic() + RESEND_INTERVAL
 
     def _park(self, f) -> None:
         """The answer's shards to the world, to be parked (a failure or a holding pane parks nothing)."""
@@ -110,10 +123,10 @@ class Prefracture:
             self.event("forecast_answered", contact_id=f.contact_id, shards=len(f.shards.mass), parking=bodies)
 
     def _forget(self, f) -> None:
-        future = getattr(f, "future", None)
-        if future is not None and not future.done():
-            self.fracture_client.remove_pending_request(future)
-            future.cancel()
+        for future in f.futures:
+            if not future.done():
+                self.fracture_client.remove_pending_request(future)
+                future.cancel()
 
     def _park_in_spare_time(self, ahead: float) -> None:
         """Real time: park bodies for ``ahead`` s less PARK_MARGIN, the time this step would sleep."""
@@ -125,6 +138,8 @@ class Prefracture:
         if future.cancelled() or future.exception() is not None:
             return
         with self._lock:
+            if f.answer is not None:            # a repeat's answer: the same
+                return
             f.answer = future.result().result
             f.received = time.monotonic()
             if f.contact_id in self._waiting:  # its contact came first and waits: the answer is the same

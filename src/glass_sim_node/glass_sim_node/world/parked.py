@@ -64,8 +64,11 @@ class Forecast:
     built: int = 0                # bodies built so far (the next shard to park)
     frames: tuple | None = None   # Swap._shard_frames of the shards
     void: str = ""                # why the forecast no longer holds ('' while it does)
-    # the node's bookkeeping: its request, when the answer came (time.monotonic s), whether it was taken up
-    future: object = None
+    # the node's bookkeeping: the request, its futures, when to repeat it and when the answer came (time.monotonic
+    # s), whether the answer was taken up
+    message: object = None
+    futures: list = dataclasses.field(default_factory=list)
+    resend: float = 0.0
     received: float = 0.0
     handled: bool = False
 

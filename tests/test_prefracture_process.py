@@ -1,0 +1,72 @@
+"""Pre-fracture with both nodes as processes over DDS: the forecast's answer on the wire, and a fracture node that
+dies once it has answered."""
+
+import pytest
+from glass_fracture_msgs_py.msg import ContactEvent, ShardArray
+
+from glass_fracture_node.launching import stop
+from glass_fracture_node.node import SHARDS_QOS
+
+from conftest import fresh_domain
+from rosutil import ros_context, spin_until
+from simutil import scene_dict
+from test_sim_process import Rig, wait_subscribed
+
+#: the ball 0.6 s of flight from the pane (6 m at 10 m/s, lobbed to arrive at its height), so the forecast has
+#: time in real time
+FAR = {"impactors.0.pose": {"position": [0.02, -6.0, 1.01]}, "impactors.0.velocity": [0, 10, 2.94]}
+
+
+@pytest.fixture
+def rig(tmp_path):
+    domain = fresh_domain()
+    with ros_context(domain) as (context, executor):
+        r = Rig(tmp_path, domain, context, executor)
+        try:
+            yield r
+        finally:
+            r.close()
+
+
+def _listen(rig):
+    contacts, shards = [], []
+    rig.node.create_subscription(ContactEvent, "/contacts", contacts.append, 10)
+    rig.node.create_subscription(ShardArray, "/shards", shards.append, SHARDS_QOS)
+    return contacts, shards
+
+
+def test_a_forecast_swap_in_lockstep_and_its_contact_answered_once_on_shards(rig):
+    """Lockstep: the world waits at the forecast, parks every body, and swaps at the contact without waiting; the
+    contact still goes out on `contacts`, and the fracture node answers it on `shards` from the forecast's answer:
+    one ShardArray with the swap's shards."""
+    contacts, shards = _listen(rig)
+    rig.fracture()
+    rig.sim(scene_dict(**{**FAR, "world.duration": 0.8}), "start_paused:=true", "exit_when_done:=true")
+    wait_subscribed(rig, "/contacts", 2)
+    rig.resume()
+    asked = rig.wait_event("forecast")[0]
+    swap = rig.wait_event("swap")[0]
+    rig.wait_event("done")
+    assert spin_until(rig.executor, lambda: shards and contacts, 30)
+    assert swap["forecast"] and swap["contact_id"] == asked["contact_id"] == contacts[0].contact_id
+    assert swap["parked"] == swap["shards"] > 5 and swap["forecast_lead"] > 0
+    assert swap["stages"]["answered"] < 0.05 and swap["momentum_error"] < 1e-9
+    assert len(shards) == 1 and shards[0].contact_id == swap["contact_id"]
+    assert len(shards[0].vertex_offsets) == swap["shards"]
+    assert not [e for e in rig.events if e["event"] in ("forecast_void", "timeout")]
+
+
+def test_a_fracture_node_that_dies_after_the_forecast_does_not_break_the_sim(rig):
+    rig.fracture()
+    rig.sim(scene_dict(**{**FAR, "world.duration": 1.0}), "start_paused:=true", "real_time:=true")
+    wait_subscribed(rig, "/contacts", 1)
+    assert spin_until(rig.executor, lambda: any(n == "/fracture" for n, _ in rig.node.get_service_names_and_types()),
+                      60)
+    rig.resume()
+    answered = rig.wait_event("forecast_answered")[0]
+    assert not any(e["event"] == "contact" for e in rig.events)   # the forecast's answer came ahead of the contact
+    stop(rig.processes[0])                                      # the fracture node goes
+    swap = rig.wait_event("swap", timeout=30)[0]
+    assert swap["forecast"] and swap["contact_id"] == answered["contact_id"] and swap["shards"] == answered["shards"]
+    assert swap["momentum_error"] < 1e-9
+    assert not [e for e in rig.events if e["event"] in ("timeout", "error", "fracture_failed")]
