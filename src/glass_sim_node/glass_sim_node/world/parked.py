@@ -41,6 +41,7 @@ from glass_fracture_api.forecast import NORMAL_TOLERANCE, POINT_TOLERANCE, VELOC
 from .. import laminate
 from ..scene import ImpactorSpec
 from .records import Contact, ShardSet
+from .swap import edge_shards, outline_hulls
 
 #: Bullet's default collision group, that of every moving shard (world/rest.py's MOVING_GROUP)
 MOVING_GROUP = 1
@@ -63,6 +64,8 @@ class Forecast:
     hulls: list = dataclasses.field(default_factory=list)    # their collision hull vertices (body frame, m)
     built: int = 0                # bodies built so far (the next shard to park)
     frames: tuple | None = None   # Swap._shard_frames of the shards
+    outlines: object = None       # swap.outline_hulls and swap.edge_shards of the shards, made ahead
+    edges: np.ndarray | None = None
     void: str = ""                # why the forecast no longer holds ('' while it does)
     # the node's bookkeeping: the request, its futures, when to repeat it and when the answer came (time.monotonic
     # s), whether the answer was taken up
@@ -238,6 +241,7 @@ class Parked:
             f.bodies, f.hulls, f.built = [], [], 0
             return False
         f.frames = self._shard_frames(pane, shards)
+        f.outlines, f.edges = outline_hulls(shards), edge_shards(shards)
         f.bodies, f.hulls, f.built = [None] * n, [None] * n, 0
         return True
 

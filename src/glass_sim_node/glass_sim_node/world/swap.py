@@ -51,9 +51,7 @@ class Swap:
         bodies = []
         # who is touched: shards whose outline comes within the contact patch
         impact = shapely.Point(contact.point_pane[0], contact.point_pane[1])
-        counts = [len(m[0]) for m in shards.meshes]
-        xy = np.concatenate([m[0][:, :2] for m in shards.meshes]).astype(np.float64)
-        hulls = shapely.convex_hull(shapely.multipoints(xy, indices=np.repeat(np.arange(n), counts)))
+        hulls = parked.outlines if parked is not None and parked.outlines is not None else outline_hulls(shards)
         touched = shapely.dwithin(hulls, impact, contact.radius)
         distances = np.linalg.norm(shards.centroid[:, :2] - contact.point_pane[:2], axis=1)
         if pane.spec.mesh is not None:
@@ -70,10 +68,12 @@ class Swap:
             self._contact_breaking(CONTACT_BREAKING)
         held = 0
         hull_vertices = []
-        moments, axes, world_rots, orientations, positions = self._shard_frames(pane, shards)
+        frames = parked.frames if parked is not None and parked.frames is not None else self._shard_frames(pane, shards)
+        moments, axes, world_rots, orientations, positions = frames
         speeds = np.linalg.norm(transfer.shard_velocities, axis=1)
         release = shards.release_time if shards.release_time is not None and len(shards.release_time) == n else None
-        for i, kinds in enumerate(m[2] for m in shards.meshes):
+        edges = parked.edges if parked is not None and parked.edges is not None else edge_shards(shards)
+        for i in range(n):
             mass = float(shards.mass[i])
             body, hull = parked.take(i) if parked is not None else (None, None)
             if body is None:
@@ -94,7 +94,7 @@ class Swap:
                                        transfer.shard_velocities[i].copy()))
                 p.changeDynamics(body, -1, mass=0.0, physicsClientId=c)
                 p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
-            if pane.spec.framed and speeds[i] < self.hold_release_speed and np.any(kinds == FaceKind.EDGE):
+            if pane.spec.framed and speeds[i] < self.hold_release_speed and edges[i]:
                 self._hold(body, positions[i], world_rots[i], mass)
                 held += 1
             bodies.append(body)
@@ -104,7 +104,7 @@ class Swap:
                                             np.zeros(n), [float(m) for m in shards.mass], moments,
                                             matrix_quaternion(axes) * [-1, -1, -1, 1], positions,
                                             np.array(orientations)))
-        measured_given = sum((shards.mass[i] * self.state(b)[1] for i, b in enumerate(bodies)), np.zeros(3))
+        measured_given = np.asarray(shards.mass, float) @ self.body_velocities(bodies)[0]
         measured_kept = contact.impactor.mass * self.state(imp.body)[1]
         return SwapReport(shards.contact_id, n, held, transfer, measured_given, measured_kept, available,
                           pane_energy, self.energy(), bonds)
@@ -173,6 +173,19 @@ class Swap:
         os.unlink(path)
         return shape, np.vstack(prisms)
 
+
+
+def outline_hulls(shards: ShardSet) -> np.ndarray:
+    """The convex hull of each shard's outline in the pane plane (shapely polygons)."""
+    n = len(shards.meshes)
+    counts = [len(m[0]) for m in shards.meshes]
+    xy = np.concatenate([m[0][:, :2] for m in shards.meshes]).astype(np.float64)
+    return shapely.convex_hull(shapely.multipoints(xy, indices=np.repeat(np.arange(n), counts)))
+
+
+def edge_shards(shards: ShardSet) -> np.ndarray:
+    """(n,) bool: shards with a face on the pane's edge (a frame can hold them)."""
+    return np.array([bool(np.any(m[2] == FaceKind.EDGE)) for m in shards.meshes])
 
 
 def _curved_touch(shards: ShardSet, contact: Contact) -> tuple[np.ndarray, np.ndarray]:
