@@ -105,3 +105,28 @@ def test_glass_type_release_time_and_intact_panes_on_the_wire(rig):
     assert whole.result.success and len(whole.result.vertex_offsets) == 0
     assert "ductile polymer" in whole.result.reason
     assert whole.result.parameters.glass_type == whole.result.parameters.GLASS_TYPE_POLYMER_DUCTILE
+
+
+def test_a_forecast_through_the_service_answers_its_contact_on_shards(rig):
+    """Pre-fracture: a service request without overrides is kept; the same contact on `contacts` gets that answer
+    on `shards` (the object kept, not a second computation); 1 mm off, or asked with an override, it does not."""
+    node, client_node, client, executor = rig
+    got = []
+    client_node.create_subscription(ShardArray, "shards", got.append, SHARDS_QOS)
+    pub = client_node.create_publisher(ContactEvent, "contacts", 10)
+    spin_until(executor, lambda: pub.get_subscription_count() > 0, 10)
+    forecast = call(executor, client, request(contact_msg(contact_id=81, seed=5))).result
+    assert forecast.success
+    computed = []
+    submit = node.dispatcher.submit
+    node.dispatcher.submit = lambda *a, **k: (computed.append(a[0]), submit(*a, **k))
+    assert publish_until(executor, pub, contact_msg(contact_id=81, seed=5), lambda: got, 30)
+    assert not computed and got[0].contact_id == 81
+    assert list(got[0].vertex_offsets) == list(forecast.vertex_offsets)
+    assert list(got[0].vertices) == list(forecast.vertices)
+    call(executor, client, request(contact_msg(contact_id=82, seed=5), radials=7))
+    assert publish_until(executor, pub, contact_msg(contact_id=82, seed=5), lambda: len(got) > 1, 30)
+    call(executor, client, request(contact_msg(contact_id=83, seed=5)))
+    assert publish_until(executor, pub, contact_msg(contact_id=83, seed=5, point=(0.051, 0.02)),
+                         lambda: len(got) > 2, 30)
+    assert len(computed) == 4      # each of these requests and its contact: computed apart

@@ -316,10 +316,13 @@ class SimNode(Prefracture, Node):
             return
         contact_id, seed = self._ids(contact.index)
         msg = contact_to_msg(contact, contact_id, seed)
-        if forecast is not None and forecast.answer is not None:
-            self._forecasts.pop(contact_id, None)
-            self._swap_forecast(contact, contact_id, msg, forecast, speed)
-            return
+        if forecast is not None:
+            with self._lock:
+                forecast.awaited = forecast.answer is None      # the contact waits as always; the answer counts
+            if not forecast.awaited:
+                self._forecasts.pop(contact_id, None)
+                self._swap_forecast(contact, contact_id, msg, forecast, speed)
+                return
         with self._lock:
             self._waiting[contact_id] = contact
         contact.published = time.monotonic()
@@ -394,8 +397,9 @@ class SimNode(Prefracture, Node):
             received = self._received.pop(contact_id, None)
         stages = self._stages.pop(contact_id, {})
         stages.update(received=received, taken=time.monotonic())
-        pending = self._forecasts.pop(contact_id, None)   # asked ahead, not answered in time: no bodies parked
-        if pending is not None:
+        pending = self._forecasts.get(contact_id)      # asked ahead, not answered in time: no bodies parked
+        if pending is not None and pending.awaited:
+            self._forecasts.pop(contact_id)
             self._forget(pending)
         if arrived is None:
             self.get_logger().warning(f"contact {contact_id}: no shards within {timeout:g} s "

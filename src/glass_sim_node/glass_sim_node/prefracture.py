@@ -142,7 +142,7 @@ class Prefracture:
                 return
             f.answer = future.result().result
             f.received = time.monotonic()
-            if f.contact_id in self._waiting:  # its contact came first and waits: the answer is the same
+            if f.awaited and f.contact_id in self._waiting:   # its contact came first and waits for this answer
                 self._arrived.setdefault(f.contact_id, f.answer)
                 self._received.setdefault(f.contact_id, f.received)
         self._wake.set()

@@ -74,6 +74,7 @@ class Forecast:
     resend: float = 0.0
     received: float = 0.0
     handled: bool = False
+    awaited: bool = False         # its real contact came before its answer and waits for it
 
     @property
     def parked(self) -> int:
