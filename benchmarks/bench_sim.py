@@ -11,7 +11,7 @@
    of their first step), with the sim's stages: sent (contact found -> ContactEvent out), answered (-> its
    ShardArray in; the fracture node's own compute time is given apart), queued (-> the world thread takes
    it), convert, build (the swap's bodies), first_step. The ball is thrown level from --lead s of flight
-   (default 0.9 s, inside the sim's 1 s forecast horizon) to the demo's contact point at 30 m/s: with the
+   (default 1.9 s, inside the sim's 2 s forecast horizon) to the demo's contact point at 30 m/s: with the
    forecast on (the sim's default, pre-fracture) the shards are asked for and parked during the flight, and
    build is then giving the parked bodies their motion (and building those not parked in time); the same run
    with forecast:=false gives the path without it.
@@ -120,7 +120,7 @@ def overhead(radials: int, concentrics: int, sim_seconds: float):
 
 
 def delivered(radials: int, concentrics: int, domain: int, tmp: pathlib.Path, seconds: float = 3.0,
-              forecast: bool = True, lead: float = 0.9):
+              forecast: bool = True, lead: float = 1.9):
     params = tmp / f"fracture_{radials}.yaml"
     params.write_text(f"fracture_node:\n  ros__parameters:\n    radials: {radials}\n    concentrics: {concentrics}\n")
     scene = yaml.safe_load((ROOT / "config" / "scenes" / "demo.yaml").read_text())
@@ -268,8 +268,8 @@ def main() -> int:
                         help="radials x concentrics to run, comma separated (default: all three)")
     parser.add_argument("--tempered", type=float, default=2.0, metavar="SECONDS",
                         help="s after the break of the 16,000-fragment tempered pane to step (0 = skip it)")
-    parser.add_argument("--lead", type=float, default=0.9, metavar="SECONDS",
-                        help="s of the ball's flight before the contact in the two-process runs (default 0.9)")
+    parser.add_argument("--lead", type=float, default=1.9, metavar="SECONDS",
+                        help="s of the ball's flight before the contact in the two-process runs (default 1.9)")
     parser.add_argument("--laminated", choices=("on", "off", "only"), default="on",
                         help="the laminated tempered pane's case (default: on, after the others)")
     args = parser.parse_args()

@@ -78,7 +78,7 @@ class SimNode(Prefracture, Node):
         self.declare_parameter("forecast", True, ParameterDescriptor(
             description="pre-fracture: forecast each free impactor's first contact with a pane, ask the fracture "
                         "node for its shards ahead and build their bodies before the contact; live"))
-        self.declare_parameter("forecast_horizon", 1.0, ranged("forecast_horizon"))
+        self.declare_parameter("forecast_horizon", 2.0, ranged("forecast_horizon"))
         self.declare_parameter("exit_when_done", False, ParameterDescriptor(
             description="exit after the scene's duration", read_only=True))
         self.declare_parameter("start_paused", False, ParameterDescriptor(
