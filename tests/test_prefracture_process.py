@@ -12,9 +12,9 @@ from rosutil import ros_context, spin_until
 from simutil import scene_dict
 from test_sim_process import Rig, wait_subscribed
 
-#: the ball 0.6 s of flight from the pane (6 m at 10 m/s, lobbed to arrive at its height), so the forecast has
-#: time in real time
-FAR = {"impactors.0.pose": {"position": [0.02, -6.0, 1.01]}, "impactors.0.velocity": [0, 10, 2.94]}
+#: the ball 1.8 s of flight from the pane (18 m at 10 m/s, lobbed to arrive at its height), inside the sim's 2 s
+#: forecast horizon: time for the forecast's answer in real time on a busy machine
+FAR = {"impactors.0.pose": {"position": [0.02, -18.0, 1.01]}, "impactors.0.velocity": [0, 10, 8.83]}
 
 
 @pytest.fixture
@@ -41,7 +41,7 @@ def test_a_forecast_swap_in_lockstep_and_its_contact_answered_once_on_shards(rig
     one ShardArray with the swap's shards."""
     contacts, shards = _listen(rig)
     rig.fracture()
-    rig.sim(scene_dict(**{**FAR, "world.duration": 0.8}), "start_paused:=true", "exit_when_done:=true")
+    rig.sim(scene_dict(**{**FAR, "world.duration": 2.0}), "start_paused:=true", "exit_when_done:=true")
     wait_subscribed(rig, "/contacts", 2)
     rig.resume()
     asked = rig.wait_event("forecast")[0]
@@ -58,7 +58,7 @@ def test_a_forecast_swap_in_lockstep_and_its_contact_answered_once_on_shards(rig
 
 def test_a_fracture_node_that_dies_after_the_forecast_does_not_break_the_sim(rig):
     rig.fracture()
-    rig.sim(scene_dict(**{**FAR, "world.duration": 1.0}), "start_paused:=true", "real_time:=true")
+    rig.sim(scene_dict(**{**FAR, "world.duration": 2.2}), "start_paused:=true", "real_time:=true")
     wait_subscribed(rig, "/contacts", 1)
     assert spin_until(rig.executor, lambda: any(n == "/fracture" for n, _ in rig.node.get_service_names_and_types()),
                       60)

@@ -108,7 +108,10 @@ def test_end_to_end_and_the_recording_reads_back(rig):
     assert list(stages) == ["sent", "answered", "queued", "convert", "build", "first_step"]
     assert min(stages.values()) >= 0 and stages["build"] > 0 and stages["first_step"] > 0
     assert sum(stages.values()) == pytest.approx(swap["latency"], abs=1e-6)
-    assert 0 < swap["fracture_seconds"] < stages["answered"]   # the fracture node's compute, inside the answer
+    if swap["forecast"]:                                        # pre-fracture: answered ahead of the contact
+        assert swap["forecast_lead"] > 0 and swap["fracture_seconds"] > stages["answered"]
+    else:
+        assert 0 < swap["fracture_seconds"] < stages["answered"]   # the fracture node's compute, inside the answer
 
     budget = bagcheck.read(rig.tmp / "bag")                     # rosbags and numpy only, no project code
     print("BAGCHECK", budget["available"], budget["energies"].max(), budget["lowest"], len(budget["energies"]))

@@ -26,13 +26,11 @@ def _close(a, b, tolerance: float) -> bool:
 
 
 def same_contact(a, b) -> bool:
-    """Whether two ContactEvent messages are the same contact to rounding: the same contact id, seed, pane
-    (id, thickness, material, outline), impactor (id, mass), normal, and point, velocity and patch radius within
-    the tolerances above. The header stamp (sim time) is not compared: the fracture does not read it."""
+    """Whether two ContactEvent messages are the same contact to rounding: the same contact id, seed, pane (every
+    field: pose, outline, holes, mesh, material), impactor (id, mass), and point, velocity, normal and patch radius
+    within the tolerances above. The header stamp (sim time) is not compared: the fracture does not read it."""
     if (a.contact_id != b.contact_id or a.seed != b.seed or a.impactor_id != b.impactor_id
-            or a.impactor_mass != b.impactor_mass or a.pane.id != b.pane.id
-            or a.pane.thickness != b.pane.thickness or a.pane.material.name != b.pane.material.name
-            or list(a.pane.outline_xy) != list(b.pane.outline_xy)):
+            or a.impactor_mass != b.impactor_mass or a.pane != b.pane):
         return False
     if not math.isclose(a.impactor_radius, b.impactor_radius, rel_tol=0.0, abs_tol=POINT_TOLERANCE):
         return False

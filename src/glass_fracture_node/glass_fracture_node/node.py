@@ -344,8 +344,8 @@ class FractureNode(Node):
         ahead = None
         if not names:                  # as the contact would be computed on `contacts`: kept for it (pre-fracture)
             key = self._key(request.contact, overrides)
-            ahead = next((e for e in self._ahead.get(key, ()) if same_contact(e[0], request.contact)), None)
-            if ahead is not None:      # a repeat (its first reply may have been lost to discovery)
+            ahead = next((e for e in self._ahead.get(key, ()) if e[0] == request.contact), None)
+            if ahead is not None:      # the same request again (its first reply may have been lost to discovery)
                 if ahead[1] is not None:
                     reply.send(Fracture.Response(result=ahead[1]))
                 else:
