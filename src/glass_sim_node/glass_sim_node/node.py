@@ -363,21 +363,6 @@ class SimNode(Prefracture, Node):
             self._wake.clear()
         self._finish(contact_id, contact, arrived, timeout)
 
-    def _swap_forecast(self, contact, contact_id: int, msg, forecast, speed: float) -> None:
-        """The contact as forecast, its answer in: out on ``contacts`` for the record, then the swap at once (no
-        wait for a fracture node: it answered already)."""
-        now = time.monotonic()
-        contact.published = now
-        self._stages[contact_id] = {"detected": now}
-        self.contacts_pub.publish(msg)
-        self._stages[contact_id]["sent"] = time.monotonic()
-        self.get_logger().info(f"contact {contact_id}: '{contact.impactor.id}' on '{contact.pane.id}' at "
-                               f"{contact.time:.4f} s, {speed:.2f} m/s, as forecast ({forecast.parked} bodies "
-                               f"parked, answered {now - forecast.received:.3f} s ago)")
-        self.event("contact", contact_id=contact_id, pane=contact.pane.id, impactor=contact.impactor.id,
-                   contact_time=contact.time, speed=speed, point_world=contact.point_world.tolist(), forecast=True)
-        self._finish(contact_id, contact, forecast.answer, self.get_parameter("swap_timeout").value, forecast)
-
     def _swap_arrivals(self) -> None:
         with self._lock:
             items = list(self._waiting.items())

@@ -128,6 +128,21 @@ class Prefracture:
                 self.fracture_client.remove_pending_request(future)
                 future.cancel()
 
+    def _swap_forecast(self, contact, contact_id: int, msg, forecast, speed: float) -> None:
+        """The contact as forecast, its answer in: out on ``contacts`` for the record, then the swap at once (no
+        wait for a fracture node: it answered already)."""
+        now = time.monotonic()
+        contact.published = now
+        self._stages[contact_id] = {"detected": now}
+        self.contacts_pub.publish(msg)
+        self._stages[contact_id]["sent"] = time.monotonic()
+        self.get_logger().info(f"contact {contact_id}: '{contact.impactor.id}' on '{contact.pane.id}' at "
+                               f"{contact.time:.4f} s, {speed:.2f} m/s, as forecast ({forecast.parked} bodies "
+                               f"parked, answered {now - forecast.received:.3f} s ago)")
+        self.event("contact", contact_id=contact_id, pane=contact.pane.id, impactor=contact.impactor.id,
+                   contact_time=contact.time, speed=speed, point_world=contact.point_world.tolist(), forecast=True)
+        self._finish(contact_id, contact, forecast.answer, self.get_parameter("swap_timeout").value, forecast)
+
     def _park_in_spare_time(self, ahead: float) -> None:
         """Real time: park bodies for ``ahead`` s less PARK_MARGIN, the time this step would sleep."""
         if ahead > PARK_MARGIN and self.world.parking():
