@@ -41,7 +41,7 @@ def test_a_forecast_swap_in_lockstep_and_its_contact_answered_once_on_shards(rig
     one ShardArray with the swap's shards."""
     contacts, shards = _listen(rig)
     rig.fracture()
-    rig.sim(scene_dict(**{**FAR, "world.duration": 2.0}), "start_paused:=true", "exit_when_done:=true")
+    rig.sim(scene_dict(**{**FAR, "world.duration": 2.0}), "start_paused:=true")     # stays up: resume may be re-sent
     wait_subscribed(rig, "/contacts", 2)
     rig.resume()
     asked = rig.wait_event("forecast")[0]
