@@ -162,6 +162,8 @@ def delivered(radials: int, concentrics: int, domain: int, tmp: pathlib.Path, se
             executor.spin_once(timeout_sec=0.01)
         window = [a for a in arrivals if a >= start]
         rate = len(window) / seconds
+        if swap.get("forecast"):
+            print(f"[bench]   the forecast's answer came {swap['forecast_lead']:.3f} s before the contact", flush=True)
         return rate, swap["latency"], swap["shards"], swap["stages"], swap["fracture_seconds"], swap.get("parked", 0)
     finally:
         node.destroy_node()
