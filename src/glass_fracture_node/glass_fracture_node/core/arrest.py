@@ -247,76 +247,91 @@ def _crossings(p0, p1, q0, q1, start) -> tuple[np.ndarray, np.ndarray]:
     return crossing, t
 
 
-def first_hits(network: Network, paths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def first_hits(network: Network, paths: np.ndarray, last_segment: np.ndarray | None = None
+               ) -> tuple[np.ndarray, np.ndarray]:
     """For each tentative path (m, K+1, 2): the first crossing with the edge or an older crack.
 
-    Returns (position = segment index + fraction, or inf; crossing point). Also records, in the
-    network, every crossing between paths of this generation for :meth:`Network.first_hit_sequential`.
+    ``last_segment`` (m,) is, per path, the last segment that can matter (a crack that branches at point b
+    keeps segments < b, and a crossing on segment b at its start still stops it there): later ones are never
+    searched. Returns (position = segment index + fraction, or inf; crossing point); a crossing past a
+    path's ``last_segment`` is reported as inf. Also records, in the network, every crossing between paths
+    of this generation for :meth:`Network.first_hits_of_wave`.
     """
     m, k1, _ = paths.shape
     n_seg = k1 - 1
     network.begin_generation(paths)
-    p0 = paths[:, :-1].reshape(-1, 2)
+    p0 = paths[:, :-1].reshape(-1, 2)                            # segment s = crack * n_seg + step
     p1 = paths[:, 1:].reshape(-1, 2)
-    seg_owner = np.repeat(np.arange(m), n_seg)
-    seg_index = np.tile(np.arange(n_seg), m)
     start = paths[:, 0]
-    # A crack stops at the edge at the latest: the segments after the first that ends off the pane
-    # (outside, in a hole or on the edge) can neither stop nor be stopped. Pruned before any search.
-    off = ~shapely.contains_xy(network.polygon, p1[:, 0], p1[:, 1]).reshape(m, n_seg)
-    last = np.where(off.any(axis=1), off.argmax(axis=1), n_seg - 1)
-    live = np.nonzero(seg_index <= last[seg_owner])[0]
-
+    useful = np.full(m, n_seg - 1) if last_segment is None else np.clip(last_segment, 0, n_seg - 1)
     pos = np.full(m, np.inf)
     point = np.full((m, 2), np.nan)
-    # bounding-box candidates from the tree (C), the exact crossing test in numpy; the paths are searched
-    # STATIC_CHUNK segments at a time, and a crack that met an older one is searched no further (most
-    # branches stop within a few steps of their start; the first hit is in the first chunk with any)
+    off0 = np.zeros(m, bool)                                     # the first segment ends off the pane
+    # The paths are walked forward in chunks of steps (1, then STATIC_CHUNK, doubling): per chunk, the
+    # segments that end off the pane (outside, in a hole or on the edge) are found, and a crack's later
+    # segments, which can neither stop nor be stopped, are never looked at; then bounding-box candidates
+    # against the older cracks and the edge come from the tree (C) and the exact crossing test runs in
+    # numpy. A crack that met an older one, left the pane or passed its last useful segment is searched no
+    # further (most branches stop within a step of their start; the first hit is in the first chunk with any).
     tree = network.static_tree()
     searched, searched_boxes = [], []
-    by_step = live[np.argsort(seg_index[live], kind="stable")]
-    bounds = np.searchsorted(seg_index[by_step], np.arange(0, n_seg + STATIC_CHUNK, STATIC_CHUNK))
-    for c in range(len(bounds) - 1):
-        here = by_step[bounds[c]: bounds[c + 1]]
-        here = here[np.isinf(pos[seg_owner[here]])]
-        if not len(here):
-            continue
-        boxes = polar_boxes(p0[here], p1[here], network.origin)
-        searched.append(here)
-        searched_boxes.append(boxes)
-        a, b = tree.query(boxes)
-        a = here[a]
-        if len(a):
-            crossing, t = _crossings(p0[a], p1[a], network._static[b, 0], network._static[b, 1], start[seg_owner[a]])
-            a, t = a[crossing], t[crossing]
-        if len(a):
-            hit = p0[a] + t[:, None] * (p1[a] - p0[a])
-            where = seg_index[a] + t
-            order = np.lexsort((where, seg_owner[a]))
-            owner_sorted = seg_owner[a][order]
-            firsts = order[np.concatenate([[True], owner_sorted[1:] != owner_sorted[:-1]])]
-            pos[seg_owner[a][firsts]] = where[firsts]
-            point[seg_owner[a][firsts]] = hit[firsts]
+    active = np.arange(m)
+    lo, size = 0, 1
+    while len(active) and lo < n_seg:
+        steps = np.arange(lo, min(lo + size, n_seg))
+        lo, size = lo + len(steps), max(STATIC_CHUNK, 2 * size)
+        crack = np.broadcast_to(active, (len(steps), len(active)))          # step-major, as walked
+        step = np.broadcast_to(steps[:, None], crack.shape)
+        want = step <= useful[crack]
+        crack, step = crack[want], step[want]
+        seg = crack * n_seg + step
+        off = ~shapely.contains_xy(network.polygon, p1[seg, 0], p1[seg, 1])
+        if steps[0] == 0:
+            off0[crack[off & (step == 0)]] = True
+        ends = np.full(m, n_seg)                                           # first step ending off the pane
+        np.minimum.at(ends, crack[off], step[off])
+        inside = step <= ends[crack]
+        crack, step, seg = crack[inside], step[inside], seg[inside]
+        if len(seg):
+            boxes = polar_boxes(p0[seg], p1[seg], network.origin)
+            searched.append(seg)
+            searched_boxes.append(boxes)
+            a, b = tree.query(boxes)
+            if len(a):
+                crossing, t = _crossings(p0[seg[a]], p1[seg[a]], network._static[b, 0], network._static[b, 1],
+                                         start[crack[a]])
+                a, t = a[crossing], t[crossing]
+            if len(a):
+                owner, s_a = crack[a], seg[a]
+                hit = p0[s_a] + t[:, None] * (p1[s_a] - p0[s_a])
+                where = step[a] + t
+                order = np.lexsort((where, owner))
+                owner_sorted = owner[order]
+                firsts = order[np.concatenate([[True], owner_sorted[1:] != owner_sorted[:-1]])]
+                pos[owner[firsts]] = where[firsts]
+                point[owner[firsts]] = hit[firsts]
+        done = (ends[active] < n_seg) | (useful[active] < lo) | np.isfinite(pos[active])
+        active = active[~done]
     if searched:
         live = np.concatenate(searched)
         order = np.argsort(live, kind="stable")                  # back in segment order
         live, boxes = live[order], np.concatenate(searched_boxes)[order]
     else:
-        live, boxes = live[:0], np.zeros((0, 4))
+        live, boxes = np.zeros(0, np.int64), np.zeros((0, 4))
+    seg_owner, seg_index = np.divmod(live, n_seg)
     # A crack that starts on the edge (an impact on the outline or a corner) and heads off the pane
     # has no crossing past its start: it stops where it starts.
-    outward = off[:, 0] & ~(pos < 1.0)
+    outward = off0 & ~(pos < 1.0)
     pos[outward], point[outward] = 0.0, start[outward]
     # Segments past a crack's stop at the edge or an older crack do not exist.
-    kept = seg_index[live] <= pos[seg_owner[live]]
-    live, boxes = live[kept], boxes[kept]
+    kept = seg_index <= pos[seg_owner]
+    live, boxes, seg_owner, seg_index = live[kept], boxes[kept], seg_owner[kept], seg_index[kept]
 
     a, b = BoxTree(boxes).query()
-    a, b = live[a], live[b]
     keep = seg_owner[b] < seg_owner[a]                            # only earlier cracks can stop crack a
     a, b = a[keep], b[keep]
     if len(a):
-        crossing, _ = _crossings(p0[a], p1[a], p0[b], p1[b], start[seg_owner[a]])
+        crossing, _ = _crossings(p0[live[a]], p1[live[a]], p0[live[b]], p1[live[b]], start[seg_owner[a]])
         a, b = a[crossing], b[crossing]
     if len(a):
         owner = seg_owner[a]

@@ -199,7 +199,7 @@ def _resolve(network: Network, paths: np.ndarray, branch_at: np.ndarray, impact:
     crack are resolved at once; the others in waves, each after the waves of the cracks it crosses.
     """
     m = len(paths)
-    pos, point = first_hits(network, paths)
+    pos, point = first_hits(network, paths, branch_at)
     on_crack = np.isfinite(pos)
     if terminate > 0:
         t_pos, t_point = _leave_circle(paths, impact, terminate)
