@@ -111,7 +111,11 @@ class BoxTree:
 
 
 class Network:
-    """The cracks accepted so far plus the pane's edge, as segments."""
+    """The cracks accepted so far plus the pane's edge, as segments.
+
+    The older cracks are indexed by one :class:`BoxTree` per generation (the edge is the first), built
+    once when the generation closes; a generation's own crossings are kept, packed, while it resolves.
+    """
 
     def __init__(self, polygon: shapely.Polygon, origin=(0.0, 0.0)):
         self.origin = np.asarray(origin, float)
@@ -123,39 +127,46 @@ class Network:
             c = np.asarray(ring.coords)
             segs.append(np.stack([c[:-1], c[1:]], axis=1))
         self._static = np.concatenate(segs)                      # (S, 2, 2)
-        self._tree = None
-        self._same: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._trees: list[tuple[BoxTree, int]] = []              # (tree, index of its first segment)
+        self._indexed = 0                                        # segments of _static in the trees
         self._generation: list[np.ndarray] = []
+        self.begin_generation(np.zeros((0, 2, 2)))
+
+    # -- the older cracks and the edge ----------------------------------------------
+    def query_static(self, boxes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(index of the query box, index into the older segments) of every overlapping pair of polar boxes."""
+        if self._indexed < len(self._static):
+            new = self._static[self._indexed:]
+            self._trees.append((BoxTree(polar_boxes(new[:, 0], new[:, 1], self.origin)), self._indexed))
+            self._indexed = len(self._static)
+        found = [(a, b + first) for tree, first in self._trees for a, b in [tree.query(boxes)] if len(a)]
+        if not found:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        return np.concatenate([a for a, _ in found]), np.concatenate([b for _, b in found])
 
     # -- one generation -------------------------------------------------------------
-    def static_tree(self) -> BoxTree:
-        if self._tree is None:
-            self._tree = BoxTree(polar_boxes(self._static[:, 0], self._static[:, 1], self.origin))
-        return self._tree
-
     def begin_generation(self, paths: np.ndarray) -> None:
         """Start resolving ``paths`` (m, K+1, 2); none is accepted yet."""
         self._paths = paths
         self._accepted_len = np.zeros(len(paths), np.int64)      # points kept of each accepted crack
         self._tails = np.zeros((len(paths), 2))
+        empty = np.zeros(0, np.int64)
+        self._pairs = (empty, empty, empty, empty)                 # crack i, its segment, earlier crack j, j's segment
 
-    def accept(self, i: int, polyline: np.ndarray) -> None:
-        """Crack ``i`` keeps ``polyline``: its tentative points then one cut tail point."""
-        self._accepted_len[i] = len(polyline)
-        if len(polyline):
-            self._tails[i] = polyline[-1]
-        if len(polyline) >= 2:
-            self._generation.append(np.stack([polyline[:-1], polyline[1:]], axis=1))
+    def record_crossings(self, i: np.ndarray, k: np.ndarray, j: np.ndarray, kj: np.ndarray) -> None:
+        """Segment ``k`` of crack ``i`` crosses segment ``kj`` of the earlier crack ``j`` of this generation
+        (arrays, one entry per crossing)."""
+        order = np.argsort(i, kind="stable")
+        self._pairs = (i[order], k[order], j[order], kj[order])
 
-    def accept_many(self, cracks: np.ndarray, polylines: list[np.ndarray]) -> None:
-        """:meth:`accept` for many cracks at once (one concatenation of their segments)."""
+    def accept_many(self, cracks: np.ndarray, points: np.ndarray, lengths: np.ndarray) -> None:
+        """Cracks ``cracks`` keep their polylines, given packed: ``lengths[n]`` points each, in turn, in
+        ``points`` (the tentative points then at most one cut tail point)."""
         if not len(cracks):
             return
-        lengths = np.array([len(p) for p in polylines])
         self._accepted_len[cracks] = lengths
         has = lengths > 0
-        self._tails[cracks[has]] = np.array([p[-1] for p, h in zip(polylines, has) if h])
-        points = np.concatenate([p for p in polylines if len(p)])
+        self._tails[cracks[has]] = points[np.cumsum(lengths)[has] - 1]
         owner = np.repeat(np.arange(len(lengths)), lengths)
         inner = np.nonzero(owner[1:] == owner[:-1])[0]
         if len(inner):
@@ -164,42 +175,50 @@ class Network:
     def close_generation(self) -> None:
         if self._generation:
             self._static = np.concatenate([self._static, *self._generation])
-        self._tree = None
-        self._same.clear()
         self._generation = []
+        self.begin_generation(np.zeros((0, 2, 2)))
 
-    def waves(self) -> list[np.ndarray]:
-        """The cracks that cross an earlier crack of their generation, in waves: a crack's wave comes after
-        the waves of every such earlier crack it crosses, so each wave can be resolved at once."""
-        depth: dict[int, int] = {}
-        for i in sorted(self._same):
-            _, j, _ = self._same[i]
-            depth[i] = 1 + max((depth[d] for d in set(j.tolist()) if d in depth), default=0)
-        if not depth:
-            return []
-        cracks = np.fromiter(depth, np.int64, len(depth))
-        level = np.fromiter(depth.values(), np.int64, len(depth))
-        return [cracks[level == w] for w in range(1, int(level.max()) + 1)]
+    def waves(self) -> np.ndarray:
+        """Each crack's wave (m,): 0 for a crack that crosses no earlier crack of its generation, else one
+        more than the highest wave of the earlier cracks it crosses, so each wave can be resolved at once
+        after the ones before it. A longest path in the crossing graph (j < i: acyclic), found by relaxing
+        all crossings together once per wave."""
+        i, _, j, _ = self._pairs
+        level = np.zeros(len(self._paths), np.int64)
+        if not len(i):
+            return level
+        crossing = np.zeros(len(self._paths), bool)
+        crossing[i] = True
+        level[crossing] = 1
+        while True:
+            below = np.zeros_like(level)
+            np.maximum.at(below, i, level[j])
+            new = np.where(crossing, below + 1, 0)
+            if np.array_equal(new, level):
+                return level
+            level = new
 
     def first_hits_of_wave(self, cracks: np.ndarray, pos: np.ndarray, point: np.ndarray
                            ) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`first_hit_sequential` for a whole wave at once (the cracks it crosses are all accepted)."""
+        """The earliest stop of each of ``cracks`` (sorted; one wave, so the earlier cracks each crosses are
+        all accepted) given its stop ``pos`` (segment + fraction), ``point`` at the edge or an older crack:
+        the crossings with the parts of the earlier cracks of its generation that were kept."""
         pos, point = pos.copy(), point.copy()
-        parts = [self._same[int(i)] for i in cracks]
-        count = np.array([len(k) for k, _, _ in parts])
+        i, k, j, kj = self._pairs
+        lo, hi = np.searchsorted(i, cracks), np.searchsorted(i, cracks, side="right")
+        count = hi - lo
         owner = np.repeat(np.arange(len(cracks)), count)
-        k = np.concatenate([k for k, _, _ in parts])
-        j = np.concatenate([j for _, j, _ in parts])
-        kj = np.concatenate([kj for _, _, kj in parts])
-        alive = kj < self._accepted_len[j] - 1
+        pick = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count) + np.repeat(lo, count)
+        k, j, kj = k[pick], j[pick], kj[pick]
+        alive = kj < self._accepted_len[j] - 1                    # that segment of j exists
         owner, k, j, kj = owner[alive], k[alive], j[alive], kj[alive]
         if not len(owner):
             return pos, point
         q0 = self._paths[j, kj]
-        last = kj + 1 == self._accepted_len[j] - 1
+        last = kj + 1 == self._accepted_len[j] - 1                # j's last segment ends at its cut tail
         q1 = np.where(last[:, None], self._tails[j], self._paths[j, kj + 1])
-        paths = self._paths[cracks[owner]]
-        p0, p1 = paths[np.arange(len(k)), k], paths[np.arange(len(k)), k + 1]
+        crack = cracks[owner]
+        p0, p1 = self._paths[crack, k], self._paths[crack, k + 1]
         t, u = segment_params(p0, p1, q0, q1)
         ok = (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)
         if not ok.any():
@@ -212,30 +231,6 @@ class Network:
         pos[owner[first][better]] = where[first][better]
         point[owner[first][better]] = hit[first][better]
         return pos, point
-
-    def first_hit_sequential(self, i: int, path: np.ndarray, static_pos: float, static_point: np.ndarray
-                             ) -> tuple[float, np.ndarray]:
-        """Earliest stop of crack ``i`` given the cracks of its generation accepted before it."""
-        best_pos, best_point = static_pos, static_point
-        if i not in self._same:
-            return best_pos, best_point
-        k, j, kj = self._same[i]
-        alive = kj < self._accepted_len[j] - 1                    # that segment of j exists
-        if not alive.any():
-            return best_pos, best_point
-        k, j, kj = k[alive], j[alive], kj[alive]
-        q0 = self._paths[j, kj]
-        last = kj + 1 == self._accepted_len[j] - 1                # j's last segment ends at its cut tail
-        q1 = np.where(last[:, None], self._tails[j], self._paths[j, kj + 1])
-        p0, p1 = path[k], path[k + 1]
-        t, u = segment_params(p0, p1, q0, q1)
-        ok = (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)
-        if ok.any():
-            pos = np.where(ok, k + np.nan_to_num(t), np.inf)
-            q = int(np.argmin(pos))
-            if pos[q] < best_pos:
-                best_pos, best_point = float(pos[q]), p0[q] + t[q] * (p1[q] - p0[q])
-        return best_pos, best_point
 
 
 def _crossings(p0, p1, q0, q1, start) -> tuple[np.ndarray, np.ndarray]:
@@ -273,7 +268,6 @@ def first_hits(network: Network, paths: np.ndarray, last_segment: np.ndarray | N
     # against the older cracks and the edge come from the tree (C) and the exact crossing test runs in
     # numpy. A crack that met an older one, left the pane or passed its last useful segment is searched no
     # further (most branches stop within a step of their start; the first hit is in the first chunk with any).
-    tree = network.static_tree()
     searched, searched_boxes = [], []
     active = np.arange(m)
     lo, size = 0, 1
@@ -296,7 +290,7 @@ def first_hits(network: Network, paths: np.ndarray, last_segment: np.ndarray | N
             boxes = polar_boxes(p0[seg], p1[seg], network.origin)
             searched.append(seg)
             searched_boxes.append(boxes)
-            a, b = tree.query(boxes)
+            a, b = network.query_static(boxes)
             if len(a):
                 crossing, t = _crossings(p0[seg[a]], p1[seg[a]], network._static[b, 0], network._static[b, 1],
                                          start[crack[a]])
@@ -333,12 +327,5 @@ def first_hits(network: Network, paths: np.ndarray, last_segment: np.ndarray | N
     if len(a):
         crossing, _ = _crossings(p0[live[a]], p1[live[a]], p0[live[b]], p1[live[b]], start[seg_owner[a]])
         a, b = a[crossing], b[crossing]
-    if len(a):
-        owner = seg_owner[a]
-        order = np.argsort(owner, kind="stable")
-        a, b, owner = a[order], b[order], owner[order]
-        bounds = np.searchsorted(owner, np.arange(m + 1))
-        for i in np.nonzero(np.diff(bounds))[0]:
-            sl = slice(bounds[i], bounds[i + 1])
-            network._same[int(i)] = (seg_index[a[sl]], seg_owner[b[sl]], seg_index[b[sl]])
+    network.record_crossings(seg_owner[a], seg_index[a], seg_owner[b], seg_index[b])
     return pos, point

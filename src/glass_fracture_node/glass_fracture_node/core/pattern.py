@@ -136,19 +136,16 @@ def pattern(polygon: shapely.Polygon, impact: np.ndarray, params, seed: int,
         if len(paths) == 0:
             break
         branch_at = _branch_points(rng_b, len(paths), n_steps, chance if generation < MAX_GENERATIONS else 0.0)
-        cut, children = _resolve(network, paths, branch_at, impact, terminate, step, angle)
-        for path in cut:
-            polylines.append(path)
-            families.append(family)
-        if not children:
+        cut, child_starts, child_headings = _resolve(network, paths, branch_at, impact, terminate, step, angle)
+        polylines.extend(cut)
+        families.extend([family] * len(cut))
+        if not len(child_starts):
             break
-        child_starts = np.array([c[0] for c in children])
-        child_headings = np.array([c[1] for c in children])
         child_reach = float(np.max(np.linalg.norm(outline[None, :, :] - child_starts[:, None, :], axis=2)))
         n_steps = max(2, math.ceil(WALK_REACH_FACTOR * child_reach / step))
-        if len(children) * (n_steps + 1) > MAX_POINTS:
-            raise FractureError(f"branch_chance = {float(params['branch_chance']):g} makes {len(children)} branches in "
-                                f"generation {generation + 1} ({len(children) * (n_steps + 1)} points; "
+        if len(child_starts) * (n_steps + 1) > MAX_POINTS:
+            raise FractureError(f"branch_chance = {float(params['branch_chance']):g} makes {len(child_starts)} "
+                                f"branches in generation {generation + 1} ({len(child_starts) * (n_steps + 1)} points; "
                                 f"accepted: at most {MAX_POINTS})")
         paths = walk(rng_b, child_starts, child_headings, n_steps, step, float(params["radial_curviness"]),
                      float(params["radial_jaggedness"]))
@@ -190,15 +187,17 @@ def _branch_points(rng: np.random.Generator, m: int, n_steps: int, chance: float
 
 def _resolve(network: Network, paths: np.ndarray, branch_at: np.ndarray, impact: np.ndarray,
              terminate: float, step: float, branch_angle: float
-             ) -> tuple[list[np.ndarray], list[tuple[np.ndarray, float]]]:
+             ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
     """Cut one generation of tentative paths where each stops, in order; return cuts and branch seeds.
 
     A crack stops at the first of: the pane's edge, an earlier crack (T-junction), the terminating
     distance, or its branch point (where it splits into two children ``branch_angle`` rad apart).
     Crack i stops at crack j < i of its generation only where j reached. The cracks that cross no earlier
     crack are resolved at once; the others in waves, each after the waves of the cracks it crosses.
+
+    Returns the kept polylines of at least two points (in crack order), and the children's starts (n, 2) m
+    and headings (n,) rad, two per branching crack.
     """
-    m = len(paths)
     pos, point = first_hits(network, paths, branch_at)
     on_crack = np.isfinite(pos)
     if terminate > 0:
@@ -207,53 +206,68 @@ def _resolve(network: Network, paths: np.ndarray, branch_at: np.ndarray, impact:
         pos = np.where(sooner, t_pos, pos)
         point = np.where(sooner[:, None], t_point, point)
         on_crack &= ~sooner
-    cuts: list = [None] * m
-    branching = np.zeros(m, bool)
-    free = np.setdiff1d(np.arange(m), np.array(sorted(network._same), np.int64))
-    for i in free.tolist():
-        cuts[i], branching[i] = _cut(paths[i], float(pos[i]), point[i], bool(on_crack[i]), int(branch_at[i]), step)
-    network.accept_many(free, [cuts[i] for i in free.tolist()])
-    for wave in network.waves():
-        w_pos, w_point = network.first_hits_of_wave(wave, pos[wave], point[wave])
-        for i, p, q in zip(wave.tolist(), w_pos.tolist(), w_point):
-            crack = bool(on_crack[i]) if p == pos[i] else True
-            cuts[i], branching[i] = _cut(paths[i], p, q, crack, int(branch_at[i]), step)
-        network.accept_many(wave, [cuts[i] for i in wave.tolist()])
-    network.close_generation()
-    cut_paths: list[np.ndarray] = []
-    children: list[tuple[np.ndarray, float]] = []
-    for i, cut in enumerate(cuts):
-        if len(cut) < 2:
+    level = network.waves()
+    parts = []
+    for w in range(int(level.max(initial=0)) + 1):
+        cracks = np.nonzero(level == w)[0]
+        if not len(cracks):
             continue
-        cut_paths.append(cut)
-        if branching[i]:
-            d = cut[-1] - cut[-2]
-            heading = math.atan2(d[1], d[0])
-            children.append((cut[-1].copy(), heading + 0.5 * branch_angle))
-            children.append((cut[-1].copy(), heading - 0.5 * branch_angle))
-    return cut_paths, children
+        w_pos, w_point, w_crack = pos[cracks], point[cracks], on_crack[cracks]
+        if w:
+            w_pos, w_point = network.first_hits_of_wave(cracks, w_pos, w_point)
+            w_crack = np.where(w_pos == pos[cracks], w_crack, True)
+        lengths, points, branching = _cut(paths, cracks, w_pos, w_point, w_crack, branch_at[cracks], step)
+        network.accept_many(cracks, points, lengths)
+        parts.append((cracks, lengths, points, branching))
+    network.close_generation()
+    cracks, lengths, branching = (np.concatenate([part[q] for part in parts]) for q in (0, 1, 3))
+    points = np.concatenate([part[2] for part in parts])
+    ends = np.cumsum(lengths)
+    pieces = np.split(points, ends[:-1])
+    order = np.argsort(cracks, kind="stable")
+    kept = order[lengths[order] >= 2]
+    cut_paths = [pieces[q] for q in kept.tolist()]
+    forks = kept[branching[kept]]                                  # branching cracks, in crack order
+    tip, before = points[ends[forks] - 1], points[ends[forks] - 2]
+    heading = np.arctan2(tip[:, 1] - before[:, 1], tip[:, 0] - before[:, 0])
+    child_starts = np.repeat(tip, 2, axis=0)
+    child_headings = np.stack([heading + 0.5 * branch_angle, heading - 0.5 * branch_angle], axis=1).ravel()
+    return cut_paths, child_starts, child_headings
 
 
-def _cut(path: np.ndarray, pos: float, point: np.ndarray, on_crack: bool, branch_at: int, step: float
-         ) -> tuple[np.ndarray, bool]:
-    """The kept part of a tentative ``path`` that stops at ``pos`` (segment + fraction) or branches first."""
-    if pos <= 0.0:                              # starts on the edge heading off the pane
-        return path[:1], False
+def _cut(paths: np.ndarray, cracks: np.ndarray, pos: np.ndarray, point: np.ndarray, on_crack: np.ndarray,
+         branch_at: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The kept parts of the tentative ``paths[cracks]`` that stop at ``pos`` (segment + fraction) at
+    ``point`` (on an earlier crack where ``on_crack``) or branch first (at point ``branch_at``).
+
+    Returns them packed: points kept per crack (n,), the points in turn (sum, 2) m, and which branch.
+    """
+    n_points = paths.shape[1]
+    on_edge = pos <= 0.0                            # starts on the edge heading off the pane
+    branching = ~on_edge & (branch_at < pos)
+    stops = ~on_edge & ~branching & np.isfinite(pos)
+    keep = np.where(on_edge, 1, np.where(branching, branch_at + 1, n_points))
     # A walk's points are distinct (each is a step from the last); only the cut tail can repeat one.
-    if branch_at < pos:
-        return path[: branch_at + 1].copy(), True
-    if not math.isfinite(pos):
-        return path.copy(), False
-    j = int(min(pos, len(path) - 2))
-    tail = point
-    if on_crack:                                # overshoot so that noding sees the junction
-        seg = path[j + 1] - path[j]
-        norm = math.hypot(seg[0], seg[1])
-        if norm > 0:
-            tail = point + seg / norm * OVERSHOOT * step
-    if tail[0] == path[j, 0] and tail[1] == path[j, 1]:
-        return path[: j + 1].copy(), False
-    return np.vstack([path[: j + 1], tail[None, :]]), False
+    s = np.nonzero(stops)[0]
+    crack, j = cracks[s], np.minimum(pos[s], n_points - 2).astype(np.int64)
+    tail = point[s]
+    seg = paths[crack, j + 1] - paths[crack, j]
+    norm = np.hypot(seg[:, 0], seg[:, 1])
+    over = on_crack[s] & (norm > 0)                 # overshoot so that noding sees the junction
+    tail[over] = tail[over] + seg[over] / norm[over, None] * OVERSHOOT * step
+    end = paths[crack, j]
+    has_tail = np.zeros(len(cracks), bool)
+    has_tail[s] = (tail[:, 0] != end[:, 0]) | (tail[:, 1] != end[:, 1])
+    keep[s] = j + 1
+    lengths = keep + has_tail
+    first = np.cumsum(lengths) - lengths
+    owner = np.repeat(np.arange(len(cracks)), keep)
+    index = np.arange(len(owner)) - np.repeat(np.cumsum(keep) - keep, keep)
+    points = np.empty((int(lengths.sum()), 2))
+    points[first[owner] + index] = paths[cracks[owner], index]
+    tails = s[has_tail[s]]
+    points[first[tails] + keep[tails]] = tail[has_tail[s]]
+    return lengths, points, branching
 
 
 def _leave_circle(paths: np.ndarray, impact: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
