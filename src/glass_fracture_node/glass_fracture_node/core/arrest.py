@@ -13,6 +13,8 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+from .walk import Walk
+
 #: A crossing closer than this fraction of a segment to a crack's own start is its root, not an arrest.
 START_TOLERANCE = 1e-7
 #: Segments of every path searched at a time against the older cracks and the edge (see :func:`first_hits`).
@@ -242,21 +244,21 @@ def _crossings(p0, p1, q0, q1, start) -> tuple[np.ndarray, np.ndarray]:
     return crossing, t
 
 
-def first_hits(network: Network, paths: np.ndarray, last_segment: np.ndarray | None = None
-               ) -> tuple[np.ndarray, np.ndarray]:
-    """For each tentative path (m, K+1, 2): the first crossing with the edge or an older crack.
+def first_hits(network: Network, walk: Walk, last_segment: np.ndarray | None = None
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """For each tentative path of ``walk`` (m, K+1, 2): the first crossing with the edge or an older crack.
 
     ``last_segment`` (m,) is, per path, the last segment that can matter (a crack that branches at point b
     keeps segments < b, and a crossing on segment b at its start still stops it there): later ones are never
-    searched. Returns (position = segment index + fraction, or inf; crossing point); a crossing past a
-    path's ``last_segment`` is reported as inf. Also records, in the network, every crossing between paths
-    of this generation for :meth:`Network.first_hits_of_wave`.
+    searched, nor worked out by the walk. Returns (position = segment index + fraction, or inf; crossing
+    point); a crossing past a path's ``last_segment`` is reported as inf. Also records, in the network,
+    every crossing between paths of this generation for :meth:`Network.first_hits_of_wave`. Every point of
+    a segment searched is worked out on return.
     """
+    paths = walk.points
     m, k1, _ = paths.shape
     n_seg = k1 - 1
     network.begin_generation(paths)
-    p0 = paths[:, :-1].reshape(-1, 2)                            # segment s = crack * n_seg + step
-    p1 = paths[:, 1:].reshape(-1, 2)
     start = paths[:, 0]
     useful = np.full(m, n_seg - 1) if last_segment is None else np.clip(last_segment, 0, n_seg - 1)
     pos = np.full(m, np.inf)
@@ -278,26 +280,28 @@ def first_hits(network: Network, paths: np.ndarray, last_segment: np.ndarray | N
         step = np.broadcast_to(steps[:, None], crack.shape)
         want = step <= useful[crack]
         crack, step = crack[want], step[want]
-        seg = crack * n_seg + step
-        off = ~shapely.contains_xy(network.polygon, p1[seg, 0], p1[seg, 1])
+        walk.extend(active, int(steps[-1]) + 2)
+        seg = crack * n_seg + step                                         # segment = crack * n_seg + step
+        p0, p1 = paths[crack, step], paths[crack, step + 1]
+        off = ~shapely.contains_xy(network.polygon, p1[:, 0], p1[:, 1])
         if steps[0] == 0:
             off0[crack[off & (step == 0)]] = True
         ends = np.full(m, n_seg)                                           # first step ending off the pane
         np.minimum.at(ends, crack[off], step[off])
         inside = step <= ends[crack]
-        crack, step, seg = crack[inside], step[inside], seg[inside]
+        crack, step, seg, p0, p1 = crack[inside], step[inside], seg[inside], p0[inside], p1[inside]
         if len(seg):
-            boxes = polar_boxes(p0[seg], p1[seg], network.origin)
+            boxes = polar_boxes(p0, p1, network.origin)
             searched.append(seg)
             searched_boxes.append(boxes)
             a, b = network.query_static(boxes)
             if len(a):
-                crossing, t = _crossings(p0[seg[a]], p1[seg[a]], network._static[b, 0], network._static[b, 1],
+                crossing, t = _crossings(p0[a], p1[a], network._static[b, 0], network._static[b, 1],
                                          start[crack[a]])
                 a, t = a[crossing], t[crossing]
             if len(a):
-                owner, s_a = crack[a], seg[a]
-                hit = p0[s_a] + t[:, None] * (p1[s_a] - p0[s_a])
+                owner = crack[a]
+                hit = p0[a] + t[:, None] * (p1[a] - p0[a])
                 where = step[a] + t
                 order = np.lexsort((where, owner))
                 owner_sorted = owner[order]
@@ -325,7 +329,8 @@ def first_hits(network: Network, paths: np.ndarray, last_segment: np.ndarray | N
     keep = seg_owner[b] < seg_owner[a]                            # only earlier cracks can stop crack a
     a, b = a[keep], b[keep]
     if len(a):
-        crossing, _ = _crossings(p0[live[a]], p1[live[a]], p0[live[b]], p1[live[b]], start[seg_owner[a]])
+        ia, ka, ib, kb = seg_owner[a], seg_index[a], seg_owner[b], seg_index[b]
+        crossing, _ = _crossings(paths[ia, ka], paths[ia, ka + 1], paths[ib, kb], paths[ib, kb + 1], start[ia])
         a, b = a[crossing], b[crossing]
     network.record_crossings(seg_owner[a], seg_index[a], seg_owner[b], seg_index[b])
     return pos, point

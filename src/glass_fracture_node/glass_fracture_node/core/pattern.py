@@ -16,6 +16,7 @@ from glass_fracture_api.enums import ConcentricMode, CrackFamily
 
 from .arrest import Network, first_hits
 from .errors import FractureError
+from .walk import Walk
 
 RADIAL, BRANCH, CONCENTRIC = CrackFamily.RADIAL, CrackFamily.BRANCH, CrackFamily.CONCENTRIC
 #: Walks are this many times longer than the straight distance to the farthest outline vertex.
@@ -67,31 +68,6 @@ def family_streams(seed: int) -> dict[int, np.random.Generator]:
     return {family: np.random.default_rng(child) for family, child in zip((RADIAL, BRANCH, CONCENTRIC), children)}
 
 
-def walk(rng: np.random.Generator, starts: np.ndarray, headings: np.ndarray, n_steps: int, step: float,
-         curviness: float, jaggedness: float, spacing: float | None = None) -> np.ndarray:
-    """Tentative crack paths, (m, n_steps + 1, 2): a heading random walk of ``step`` m per point.
-
-    The heading changes by N(0, curviness) rad per step; each point (not the start) is displaced
-    sideways by N(0, jaggedness) m without accumulating. With ``spacing`` (rad, the angle between
-    neighbouring cracks from one point) the jitter near the start is capped at a fifth of the gap to
-    the neighbour, so a jagged star does not cross itself at its centre.
-    """
-    m = len(starts)
-    turns = rng.normal(0.0, curviness, (m, n_steps)) if curviness > 0 else np.zeros((m, n_steps))
-    turns[:, 0] = 0.0
-    theta = headings[:, None] + np.cumsum(turns, axis=1)
-    direction = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
-    centre = starts[:, None, :] + np.cumsum(step * direction, axis=1)
-    if jaggedness > 0:
-        side = rng.normal(0.0, 1.0, (m, n_steps))
-        sigma = np.full(n_steps, jaggedness)
-        if spacing is not None:
-            sigma = np.minimum(sigma, 0.2 * spacing * step * np.arange(1, n_steps + 1))
-        side = side * sigma
-        centre = centre + side[..., None] * np.stack([-direction[..., 1], direction[..., 0]], axis=-1)
-    return np.concatenate([starts[:, None, :], centre], axis=1)
-
-
 def pattern(polygon: shapely.Polygon, impact: np.ndarray, params, seed: int,
             headings: np.ndarray | None = None) -> CrackPattern:
     """Radial cracks with recursive branching, then concentric cracks, on ``polygon`` (pane frame, m).
@@ -127,7 +103,7 @@ def pattern(polygon: shapely.Polygon, impact: np.ndarray, params, seed: int,
             raise FractureError(f"internal: {len(headings)} radial headings for {n_radials} radials")
     start_headings = headings.copy()
     starts = np.repeat(impact[None, :], n_radials, axis=0)
-    paths = walk(rng_r, starts, headings, n_steps, step, float(params["radial_curviness"]),
+    paths = Walk(rng_r, starts, headings, n_steps, step, float(params["radial_curviness"]),
                  float(params["radial_jaggedness"]), spacing=2 * np.pi / max(n_radials, 1))
     chance = float(params["branch_chance"])
     angle = float(params["branch_angle"])
@@ -147,7 +123,7 @@ def pattern(polygon: shapely.Polygon, impact: np.ndarray, params, seed: int,
             raise FractureError(f"branch_chance = {float(params['branch_chance']):g} makes {len(child_starts)} "
                                 f"branches in generation {generation + 1} ({len(child_starts) * (n_steps + 1)} points; "
                                 f"accepted: at most {MAX_POINTS})")
-        paths = walk(rng_b, child_starts, child_headings, n_steps, step, float(params["radial_curviness"]),
+        paths = Walk(rng_b, child_starts, child_headings, n_steps, step, float(params["radial_curviness"]),
                      float(params["radial_jaggedness"]))
         chance = chance * chance            # the thesis squares the branch chance each generation
         family = BRANCH
@@ -185,7 +161,7 @@ def _branch_points(rng: np.random.Generator, m: int, n_steps: int, chance: float
     return first
 
 
-def _resolve(network: Network, paths: np.ndarray, branch_at: np.ndarray, impact: np.ndarray,
+def _resolve(network: Network, paths: Walk, branch_at: np.ndarray, impact: np.ndarray,
              terminate: float, step: float, branch_angle: float
              ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
     """Cut one generation of tentative paths where each stops, in order; return cuts and branch seeds.
@@ -201,7 +177,8 @@ def _resolve(network: Network, paths: np.ndarray, branch_at: np.ndarray, impact:
     pos, point = first_hits(network, paths, branch_at)
     on_crack = np.isfinite(pos)
     if terminate > 0:
-        t_pos, t_point = _leave_circle(paths, impact, terminate)
+        paths.extend_all()
+        t_pos, t_point = _leave_circle(paths.points, impact, terminate)
         sooner = t_pos < pos
         pos = np.where(sooner, t_pos, pos)
         point = np.where(sooner[:, None], t_point, point)
@@ -223,10 +200,9 @@ def _resolve(network: Network, paths: np.ndarray, branch_at: np.ndarray, impact:
     cracks, lengths, branching = (np.concatenate([part[q] for part in parts]) for q in (0, 1, 3))
     points = np.concatenate([part[2] for part in parts])
     ends = np.cumsum(lengths)
-    pieces = np.split(points, ends[:-1])
     order = np.argsort(cracks, kind="stable")
     kept = order[lengths[order] >= 2]
-    cut_paths = [pieces[q] for q in kept.tolist()]
+    cut_paths = [points[a:b] for a, b in zip((ends[kept] - lengths[kept]).tolist(), ends[kept].tolist())]
     forks = kept[branching[kept]]                                  # branching cracks, in crack order
     tip, before = points[ends[forks] - 1], points[ends[forks] - 2]
     heading = np.arctan2(tip[:, 1] - before[:, 1], tip[:, 0] - before[:, 0])
@@ -235,17 +211,19 @@ def _resolve(network: Network, paths: np.ndarray, branch_at: np.ndarray, impact:
     return cut_paths, child_starts, child_headings
 
 
-def _cut(paths: np.ndarray, cracks: np.ndarray, pos: np.ndarray, point: np.ndarray, on_crack: np.ndarray,
+def _cut(walk: Walk, cracks: np.ndarray, pos: np.ndarray, point: np.ndarray, on_crack: np.ndarray,
          branch_at: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The kept parts of the tentative ``paths[cracks]`` that stop at ``pos`` (segment + fraction) at
+    """The kept parts of the tentative paths ``walk.points[cracks]`` that stop at ``pos`` (segment + fraction) at
     ``point`` (on an earlier crack where ``on_crack``) or branch first (at point ``branch_at``).
 
     Returns them packed: points kept per crack (n,), the points in turn (sum, 2) m, and which branch.
     """
-    n_points = paths.shape[1]
+    n_points = walk.n_points
     on_edge = pos <= 0.0                            # starts on the edge heading off the pane
     branching = ~on_edge & (branch_at < pos)
     stops = ~on_edge & ~branching & np.isfinite(pos)
+    walk.extend(cracks[~(on_edge | branching | stops)], n_points)     # the whole walk is kept
+    paths = walk.points
     keep = np.where(on_edge, 1, np.where(branching, branch_at + 1, n_points))
     # A walk's points are distinct (each is a step from the last); only the cut tail can repeat one.
     s = np.nonzero(stops)[0]
