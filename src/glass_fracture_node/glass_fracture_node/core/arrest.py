@@ -19,6 +19,8 @@ from .walk import Walk
 START_TOLERANCE = 1e-7
 #: Segments of every path searched at a time against the older cracks and the edge (see :func:`first_hits`).
 STATIC_CHUNK = 4
+#: A box query testing at most this many pairs of boxes runs in numpy, without an STRtree.
+BRUTE_FORCE_PAIRS = 1 << 17
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -68,43 +70,64 @@ def polar_boxes(p0: np.ndarray, p1: np.ndarray, origin: np.ndarray) -> np.ndarra
     return np.stack([lo - shift - pad_t, r_lo - pad_r, hi - shift + pad_t, r_hi + pad_r], axis=1)
 
 
-def _box_pieces(boxes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Boxes cut at the angle's wrap: a box past +pi becomes two, [lo, pi] and [-pi, hi - 2 pi].
+class BoxPieces:
+    """Polar boxes (n, 4) cut at the angle's wrap: a box past +pi becomes two, [lo, pi] and [-pi, hi - 2 pi].
 
-    Returns the box geometries (as their diagonals: an STRtree indexes envelopes), the box each piece
-    belongs to, and which boxes were cut.
+    ``pieces`` (k, 4) are the boxes then the second parts of the cut ones, ``owner`` the box each piece
+    belongs to, ``wrap`` which boxes were cut; :attr:`geoms` are the pieces' diagonals as shapely lines
+    (an STRtree indexes envelopes), made once and only when asked for.
     """
-    wrap = boxes[:, 2] > np.pi
-    cut = np.nonzero(wrap)[0]
-    pieces = np.concatenate([boxes, boxes[cut]])
-    pieces[cut, 2] = np.pi
-    pieces[len(boxes):, 0] = -np.pi
-    pieces[len(boxes):, 2] -= 2 * np.pi
-    owner = np.concatenate([np.arange(len(boxes)), cut])
-    diagonals = shapely.linestrings(pieces.reshape(-1, 2, 2))
-    return diagonals, owner, wrap
+
+    def __init__(self, boxes: np.ndarray):
+        self.size = len(boxes)
+        self.wrap = boxes[:, 2] > np.pi
+        cut = np.nonzero(self.wrap)[0]
+        self.pieces = np.concatenate([boxes, boxes[cut]])
+        self.pieces[cut, 2] = np.pi
+        self.pieces[len(boxes):, 0] = -np.pi
+        self.pieces[len(boxes):, 2] -= 2 * np.pi
+        self.owner = np.concatenate([np.arange(len(boxes)), cut])
+        self._geoms = None
+
+    @property
+    def geoms(self) -> np.ndarray:
+        if self._geoms is None:
+            self._geoms = shapely.linestrings(self.pieces.reshape(-1, 2, 2))
+        return self._geoms
 
 
 class BoxTree:
-    """An STRtree of polar boxes that also finds overlaps across the angle's wrap at +-pi."""
+    """An STRtree of polar boxes that also finds overlaps across the angle's wrap at +-pi.
 
-    def __init__(self, boxes: np.ndarray):
-        self._geoms, self._owner, self._wrap = _box_pieces(boxes)
-        self.tree = shapely.STRtree(self._geoms)
-        self.size = len(boxes)
+    A query that would test at most :data:`BRUTE_FORCE_PAIRS` pairs of pieces (the pane's edge against a
+    chunk of cracks) tests them all in numpy instead: no tree, no shapely lines.
+    """
 
-    def query(self, boxes: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def __init__(self, boxes: np.ndarray | BoxPieces):
+        self._p = boxes if isinstance(boxes, BoxPieces) else BoxPieces(boxes)
+        self.size = self._p.size
+        self._tree = None
+
+    @property
+    def tree(self) -> shapely.STRtree:
+        if self._tree is None:
+            self._tree = shapely.STRtree(self._p.geoms)
+        return self._tree
+
+    def query(self, boxes: np.ndarray | BoxPieces | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(index of the query box, index of the tree box) of every overlapping pair, each pair once;
         ``None`` queries the tree's own boxes."""
-        if boxes is None:
-            geoms, owner, wrap = self._geoms, self._owner, self._wrap
-        else:
-            geoms, owner, wrap = _box_pieces(boxes)
-        if len(geoms) == 0 or self.size == 0:
+        q = self._p if boxes is None else boxes if isinstance(boxes, BoxPieces) else BoxPieces(boxes)
+        if q.size == 0 or self.size == 0:
             return np.zeros(0, np.int64), np.zeros(0, np.int64)
-        a, b = self.tree.query(geoms)
-        a, b = owner[a], self._owner[b]
-        twice = wrap[a] | self._wrap[b]                         # only a cut box can meet another twice
+        if len(q.pieces) * len(self._p.pieces) <= BRUTE_FORCE_PAIRS:
+            u, v = q.pieces, self._p.pieces                     # envelopes meet, edges included (as GEOS)
+            a, b = np.nonzero((u[:, None, 0] <= v[None, :, 2]) & (u[:, None, 2] >= v[None, :, 0])
+                              & (u[:, None, 1] <= v[None, :, 3]) & (u[:, None, 3] >= v[None, :, 1]))
+        else:
+            a, b = self.tree.query(q.geoms)
+        a, b = q.owner[a], self._p.owner[b]
+        twice = q.wrap[a] | self._p.wrap[b]                     # only a cut box can meet another twice
         if twice.any():
             key = np.unique(a[twice].astype(np.int64) * self.size + b[twice])
             a = np.concatenate([a[~twice], key // self.size])
@@ -141,7 +164,8 @@ class Network:
             new = self._static[self._indexed:]
             self._trees.append((BoxTree(polar_boxes(new[:, 0], new[:, 1], self.origin)), self._indexed))
             self._indexed = len(self._static)
-        found = [(a, b + first) for tree, first in self._trees for a, b in [tree.query(boxes)] if len(a)]
+        query = BoxPieces(boxes)
+        found = [(a, b + first) for tree, first in self._trees for a, b in [tree.query(query)] if len(a)]
         if not found:
             return np.zeros(0, np.int64), np.zeros(0, np.int64)
         return np.concatenate([a for a, _ in found]), np.concatenate([b for _, b in found])
