@@ -21,6 +21,10 @@ START_TOLERANCE = 1e-7
 STATIC_CHUNK = 4
 #: A box query testing at most this many pairs of boxes runs in numpy, without an STRtree.
 BRUTE_FORCE_PAIRS = 1 << 17
+#: Consecutive segments of a crack that share one coarse box in :func:`overlapping_pairs`.
+GROUP = 4
+#: Segments per line, on average, from which :func:`overlapping_pairs` searches through coarse boxes.
+GROUP_MIN_MEAN = 3.0
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -133,6 +137,46 @@ class BoxTree:
             a = np.concatenate([a[~twice], key // self.size])
             b = np.concatenate([b[~twice], key % self.size])
         return a, b
+
+
+def overlapping_pairs(boxes: np.ndarray, line: np.ndarray, distinct: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Every pair (a, b), a < b, of polar ``boxes`` (n, 4) that overlap, each once; ``line`` (n,) names the
+    polyline each box's segment belongs to, its segments consecutive and in order. ``distinct``: only the
+    pairs of segments of different lines.
+
+    Lines of many segments (at least :data:`GROUP_MIN_MEAN` on average: the radials) are searched through
+    coarse boxes round :data:`GROUP` consecutive segments of a line: a self-query of the segments themselves
+    mostly returns each segment with itself and its neighbours on the same line (2,000 radials: 53,000
+    pairs for 130 between different cracks). The coarse pairs are expanded to their segments and those
+    kept whose own boxes overlap, so the pairs are those a tree of the segments gives.
+    """
+    n = len(boxes)
+    if n == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    if n < GROUP_MIN_MEAN * (np.count_nonzero(line[1:] != line[:-1]) + 1):
+        a, b = BoxTree(boxes).query()
+        keep = (a < b) & (line[a] != line[b]) if distinct else a < b
+        return a[keep], b[keep]
+    new_line = np.r_[True, line[1:] != line[:-1]]
+    line_start = np.maximum.accumulate(np.where(new_line, np.arange(n), 0))
+    first = np.nonzero(new_line | ((np.arange(n) - line_start) % GROUP == 0))[0]   # first segment of each group
+    size = np.diff(np.r_[first, n])
+    coarse = np.stack([np.minimum.reduceat(boxes[:, 0], first), np.minimum.reduceat(boxes[:, 1], first),
+                       np.maximum.reduceat(boxes[:, 2], first), np.maximum.reduceat(boxes[:, 3], first)], axis=1)
+    ga, gb = BoxTree(coarse).query()
+    keep = (ga < gb) & (line[first[ga]] != line[first[gb]]) if distinct else ga <= gb
+    ga, gb = ga[keep], gb[keep]
+    count = size[ga] * size[gb]
+    k = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+    ga, gb = np.repeat(ga, count), np.repeat(gb, count)
+    a, b = first[ga] + k // size[gb], first[gb] + k % size[gb]
+    keep = a < b
+    a, b = a[keep], b[keep]
+    u, v = boxes[a], boxes[b]
+    turn = 2 * np.pi * np.array([-1.0, 0.0, 1.0])[:, None]           # the angle's wrap: shift b by a turn
+    meet = np.any((u[:, 0] <= v[:, 2] + turn) & (v[:, 0] + turn <= u[:, 2]), axis=0)
+    meet &= (u[:, 1] <= v[:, 3]) & (v[:, 1] <= u[:, 3])
+    return a[meet], b[meet]
 
 
 class Network:
@@ -349,9 +393,7 @@ def first_hits(network: Network, walk: Walk, last_segment: np.ndarray | None = N
     kept = seg_index <= pos[seg_owner]
     live, boxes, seg_owner, seg_index = live[kept], boxes[kept], seg_owner[kept], seg_index[kept]
 
-    a, b = BoxTree(boxes).query()
-    keep = seg_owner[b] < seg_owner[a]                            # only earlier cracks can stop crack a
-    a, b = a[keep], b[keep]
+    b, a = overlapping_pairs(boxes, seg_owner, distinct=True)    # b < a: only earlier cracks can stop crack a
     if len(a):
         ia, ka, ib, kb = seg_owner[a], seg_index[a], seg_owner[b], seg_index[b]
         crossing, _ = _crossings(paths[ia, ka], paths[ia, ka + 1], paths[ib, kb], paths[ib, kb + 1], start[ia])
