@@ -124,7 +124,7 @@ def predicted_fragments(polygon: shapely.Polygon, impact, n50: float, impact_zon
     if inner.is_empty:
         return lam * (area - (1.0 - ZONE_SHARE) * zone)
     a = spacing(n50)
-    row = polygon.buffer(-_row_depth(a, edge_band), join_style="mitre").boundary.length / a if edge_band > 0 else 0.0
+    row = polygon.buffer(-row_depth(a, edge_band), join_style="mitre").boundary.length / a if edge_band > 0 else 0.0
     return lam * (inner.area - (1.0 - ZONE_SHARE) * zone) + row
 
 
@@ -195,14 +195,19 @@ def seeds(polygon: shapely.Polygon, impact: np.ndarray, n50: float, impact_zone:
     return xy
 
 
-def _row_depth(a: float, edge_band: float) -> float:
-    """Depth (m) of the edge band's row of seeds: half a spacing inside the band, at least mid-band."""
+def row_depth(a: float, edge_band: float) -> float:
+    """Depth (m) of the edge band's row of seeds, for lattice spacing ``a`` (m) and band ``edge_band`` (m):
+    half a spacing inside the band, at least mid-band."""
     return max(0.5 * edge_band, edge_band - 0.5 * a)
+
+
+#: The old private name, still used by the curved dicing (which is to call :func:`row_depth`).
+_row_depth = row_depth
 
 
 def _edge_row(polygon: shapely.Polygon, a: float, edge_band: float, rng: np.random.Generator) -> np.ndarray:
     """Seeds a lattice spacing ``a`` apart along the edge band (outline and holes), jittered."""
-    middle = shapely.get_parts(polygon.buffer(-_row_depth(a, edge_band), join_style="mitre").boundary)
+    middle = shapely.get_parts(polygon.buffer(-row_depth(a, edge_band), join_style="mitre").boundary)
     points = []
     for line in middle:
         count = max(3, int(round(line.length / a)))
