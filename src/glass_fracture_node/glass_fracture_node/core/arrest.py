@@ -1,7 +1,9 @@
 """Where a walking crack stops: the pane's edge or an earlier crack (T-junction arrest).
 
-All candidate crossings of a generation are found at once with shapely's STRtree (C, vectorised);
-only the order-dependent choice (crack i stops at crack j only if j was there first) loops in Python.
+The candidate crossings of a generation are found at once with shapely's STRtree (C, vectorised), the
+paths walked forward in a few chunks of steps so that a crack is searched only until it stops; the
+order-dependent choice (crack i stops at crack j only if j was there first) is made in waves of cracks
+that do not depend on each other, each wave at once in numpy.
 
 Candidates come from bounding boxes in polar coordinates about the impact: cracks radiate from it, so
 in (angle, radius) they are nearly parallel thin boxes, while their Cartesian boxes all overlap near the
@@ -17,7 +19,8 @@ from .walk import Walk
 
 #: A crossing closer than this fraction of a segment to a crack's own start is its root, not an arrest.
 START_TOLERANCE = 1e-7
-#: Segments of every path searched at a time against the older cracks and the edge (see :func:`first_hits`).
+#: Steps of every path searched at a time against the older cracks and the edge after the first step; each
+#: later chunk is twice the one before (see :func:`first_hits`).
 STATIC_CHUNK = 4
 #: A box query testing at most this many pairs of boxes runs in numpy, without an STRtree.
 BRUTE_FORCE_PAIRS = 1 << 17
@@ -313,7 +316,7 @@ def _crossings(p0, p1, q0, q1, start) -> tuple[np.ndarray, np.ndarray]:
 
 
 def first_hits(network: Network, walk: Walk, last_segment: np.ndarray | None = None
-                ) -> tuple[np.ndarray, np.ndarray]:
+               ) -> tuple[np.ndarray, np.ndarray]:
     """For each tentative path of ``walk`` (m, K+1, 2): the first crossing with the edge or an older crack.
 
     ``last_segment`` (m,) is, per path, the last segment that can matter (a crack that branches at point b
