@@ -27,19 +27,24 @@ def _hub(cracks: CrackPattern, polygon: shapely.Polygon) -> tuple[list[np.ndarra
     edges), and a point just outside the ring's longest edge (None when no hub is needed)."""
     impact = np.asarray(cracks.impact, float)
     lines = list(cracks.polylines)
-    spokes = [i for i, p in enumerate(lines) if len(p) >= 2 and p[0, 0] == impact[0] and p[0, 1] == impact[1]]
+    if not lines:
+        return lines, None
+    count = np.fromiter((len(p) for p in lines), np.int64, len(lines))
+    coords = np.concatenate(lines)
+    at = np.cumsum(count) - count                                # each line's first point in coords
+    head = coords[np.minimum(at, len(coords) - 1)]
+    spokes = np.nonzero((count >= 2) & (head[:, 0] == impact[0]) & (head[:, 1] == impact[1]))[0]
     if len(spokes) < 3:
         return lines, None
-    first = np.array([lines[i][1] - lines[i][0] for i in spokes])
+    first = coords[at[spokes] + 1] - coords[at[spokes]]
     length = np.linalg.norm(first, axis=1)
     radius = min(HUB_RADIUS, 1e-3 * float(length.min()))
     if radius <= 0 or polygon.boundary.distance(shapely.Point(impact)) < 10 * radius:
         return lines, None
     unit = first / length[:, None]
-    for i, u in zip(spokes, unit):
-        moved = lines[i].copy()
-        moved[0] = impact + radius * u
-        lines[i] = moved
+    coords[at[spokes]] = impact + radius * unit                  # coords is a copy: the pattern is untouched
+    for i in spokes.tolist():
+        lines[i] = coords[at[i]: at[i] + count[i]]
     ring = impact + radius * unit[np.argsort(np.arctan2(unit[:, 1], unit[:, 0]), kind="stable")]
     keep = np.r_[True, np.any(np.diff(ring, axis=0) != 0, axis=1)]
     ring = ring[keep]
