@@ -103,16 +103,16 @@ def pattern(polygon: shapely.Polygon, impact: np.ndarray, params, seed: int,
             raise FractureError(f"internal: {len(headings)} radial headings for {n_radials} radials")
     start_headings = headings.copy()
     starts = np.repeat(impact[None, :], n_radials, axis=0)
-    paths = Walk(rng_r, starts, headings, n_steps, step, float(params["radial_curviness"]),
-                 float(params["radial_jaggedness"]), spacing=2 * np.pi / max(n_radials, 1))
+    walk = Walk(rng_r, starts, headings, n_steps, step, float(params["radial_curviness"]),
+                float(params["radial_jaggedness"]), spacing=2 * np.pi / max(n_radials, 1))
     chance = float(params["branch_chance"])
     angle = float(params["branch_angle"])
     family = RADIAL
     for generation in range(MAX_GENERATIONS + 1):
-        if len(paths) == 0:
+        if len(walk) == 0:
             break
-        branch_at = _branch_points(rng_b, len(paths), n_steps, chance if generation < MAX_GENERATIONS else 0.0)
-        cut, child_starts, child_headings = _resolve(network, paths, branch_at, impact, terminate, step, angle)
+        branch_at = _branch_points(rng_b, len(walk), n_steps, chance if generation < MAX_GENERATIONS else 0.0)
+        cut, child_starts, child_headings = _resolve(network, walk, branch_at, impact, terminate, step, angle)
         polylines.extend(cut)
         families.extend([family] * len(cut))
         if not len(child_starts):
@@ -123,8 +123,8 @@ def pattern(polygon: shapely.Polygon, impact: np.ndarray, params, seed: int,
             raise FractureError(f"branch_chance = {float(params['branch_chance']):g} makes {len(child_starts)} "
                                 f"branches in generation {generation + 1} ({len(child_starts) * (n_steps + 1)} points; "
                                 f"accepted: at most {MAX_POINTS})")
-        paths = Walk(rng_b, child_starts, child_headings, n_steps, step, float(params["radial_curviness"]),
-                     float(params["radial_jaggedness"]))
+        walk = Walk(rng_b, child_starts, child_headings, n_steps, step, float(params["radial_curviness"]),
+                    float(params["radial_jaggedness"]))
         chance = chance * chance            # the thesis squares the branch chance each generation
         family = BRANCH
 
@@ -161,7 +161,7 @@ def _branch_points(rng: np.random.Generator, m: int, n_steps: int, chance: float
     return first
 
 
-def _resolve(network: Network, paths: Walk, branch_at: np.ndarray, impact: np.ndarray,
+def _resolve(network: Network, walk: Walk, branch_at: np.ndarray, impact: np.ndarray,
              terminate: float, step: float, branch_angle: float
              ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
     """Cut one generation of tentative paths where each stops, in order; return cuts and branch seeds.
@@ -174,11 +174,11 @@ def _resolve(network: Network, paths: Walk, branch_at: np.ndarray, impact: np.nd
     Returns the kept polylines of at least two points (in crack order), and the children's starts (n, 2) m
     and headings (n,) rad, two per branching crack.
     """
-    pos, point = first_hits(network, paths, branch_at)
+    pos, point = first_hits(network, walk, branch_at)
     on_crack = np.isfinite(pos)
     if terminate > 0:
-        paths.extend_all()
-        t_pos, t_point = _leave_circle(paths.points, impact, terminate)
+        walk.extend_all()
+        t_pos, t_point = _leave_circle(walk.points, impact, terminate)
         sooner = t_pos < pos
         pos = np.where(sooner, t_pos, pos)
         point = np.where(sooner[:, None], t_point, point)
@@ -193,7 +193,7 @@ def _resolve(network: Network, paths: Walk, branch_at: np.ndarray, impact: np.nd
         if w:
             w_pos, w_point = network.first_hits_of_wave(cracks, w_pos, w_point)
             w_crack = np.where(w_pos == pos[cracks], w_crack, True)
-        lengths, points, branching = _cut(paths, cracks, w_pos, w_point, w_crack, branch_at[cracks], step)
+        lengths, points, branching = _cut(walk, cracks, w_pos, w_point, w_crack, branch_at[cracks], step)
         network.accept_many(cracks, points, lengths)
         parts.append((cracks, lengths, points, branching))
     network.close_generation()
