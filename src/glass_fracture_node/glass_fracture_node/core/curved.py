@@ -1,19 +1,19 @@
-"""The fracture of a curved (mesh) pane: the flat pattern laid out in the surface's geodesic polar chart.
+"""The fracture of a curved (mesh) pane: the flat pattern laid out in the surface's own geometry.
 
-The glass type picks what is laid out (:func:`run_curved`): the radial pattern below, tempered dicing over
-the whole surface (:mod:`.curved_dicing`), or one layout per ply of a laminate (:mod:`.curved_laminate`).
-Every layout is cells as polygons in a chart of the surface; :func:`shards_on_surface` turns them into solids.
+The glass type picks what is laid out (:func:`run_curved`): the radial pattern with annealed glass's
+comminution zone (:mod:`.curved_radial`), tempered dicing over the whole surface (:mod:`.curved_dicing`),
+chemically strengthened fragments over the whole surface (:mod:`.curved_chemical`), or one layout per ply
+of a laminate (:mod:`.curved_laminate`, its joints :mod:`.curved_joints`). Every layout is cells as polygons
+in a chart of the surface; :func:`.curved_shards.shards_on_surface` turns them into solids.
 
 1. The impact becomes a vertex of the mid-surface mesh; the log map around it gives the chart
-   (:mod:`.chart`): 2-D coordinates whose radius is the geodesic distance from the impact.
-2. The flat pipeline's pattern (:func:`.pattern.pattern`) and face split run unchanged in the chart, with
-   the parameters derived for the pane's material, thickness and geodesic reach: the cracks' spacing,
-   lengths and angles at the impact are those of a flat pane of the same glass.
-3. Each face is overlaid with the chart triangles, so every cap piece lies in one mesh triangle, where
-   the map back to the surface is affine: the shard caps lie exactly on the glass's two faces.
-4. Each face becomes a curved prism (:mod:`.solid`): caps at +-h/2 along the interpolated normal, walls
-   through the thickness. The surface beyond the chart (past the cut locus) is one shard per connected
-   piece, its cap sewn to the chart's shards along their common edge.
+   (:mod:`.chart`): 2-D coordinates whose radius is the geodesic distance from the impact. A pattern over
+   the whole pane, or cracks carried past that chart, use the conformal flattening (:mod:`.flatten`).
+2. The flat pipeline's laws run unchanged in the chart, with the parameters derived for the pane's
+   material, thickness and geodesic reach: the cracks' spacing, lengths and angles at the impact, and the
+   fragments' sizes, are those of a flat pane of the same glass.
+3. The cells become curved prisms on the glass (:mod:`.curved_shards`); this module checks that their
+   volumes fill the pane.
 """
 
 from __future__ import annotations
@@ -23,24 +23,19 @@ import math
 import time
 from typing import Callable, Mapping
 
-import mapbox_earcut
 import numpy as np
 import shapely
 from glass_fracture_api.materials import Material
 
-from . import curved_dicing, curved_laminate, dicing, geodesic_pattern
-from .chart import Chart, _component, _triangle_adjacency, chart, insert_point
+from . import curved_chemical, curved_dicing, curved_laminate, curved_radial, dicing, geodesic_pattern
+from .chart import Chart, chart, insert_point
+from .curved_shards import pane_volume, shards_on_surface
 from .errors import FractureError
-from .faces import merge_slivers, split
 from .flatten import flatten
 from .glass_type import DUCTILE_ELONGATION, GlassType
 from .laminate import concat_shards
 from .model import check_impactor
 from .parameters import derive
-from .pattern import pattern
-from .shards import Shards
-from .cut import shards as cut_shards
-from .solid import build
 from .surface import PaneSolid, Surface
 
 #: How far off the mid-surface (in thicknesses) a contact point may lie.
@@ -126,9 +121,10 @@ def run_curved(contact: CurvedContact, overrides: Mapping[str, float] | None = N
     The glass type picks the layout, as on flat panes: annealed, heat-strengthened and brittle polymer glass
     take the radial / concentric pattern in the impact's geodesic polar chart; tempered glass dices over the
     whole surface (:mod:`.curved_dicing`); a laminate breaks ply by ply on each ply's offset surface
-    (:mod:`.curved_laminate`); a ductile polymer stays whole. Chemically strengthened glass still takes the
-    radial pattern here (said in the notes). The breaking threshold is that of a flat plate of the same
-    glass and thickness.
+    (:mod:`.curved_laminate`); chemically strengthened glass fragments over the whole surface with the flat
+    pane's exponential areas (:mod:`.curved_chemical`); a ductile polymer stays whole. Annealed glass adds its
+    comminution zone round the impact (:mod:`.curved_radial`). The breaking threshold is that of a flat plate
+    of the same glass and thickness.
     """
     from .laminate import empty_shards, ply_thickness
     from .pattern import CrackPattern
@@ -186,15 +182,18 @@ def run_curved(contact: CurvedContact, overrides: Mapping[str, float] | None = N
         if estimate > limit:
             raise FractureError(f"predicted {estimate:.0f} shards (tempered, n50 = {params['n50']:.4g} over "
                                 f"{surface.area():.4g} m^2 of surface) exceed max_shards = {int(limit)}")
+    elif kind == GlassType.CHEMICALLY_STRENGTHENED and plies == 1:
+        estimate = surface.area() / params["fragment_area"]
+        if estimate > limit:
+            raise FractureError(f"predicted {estimate:.0f} shards (chemically strengthened, fragment_area = "
+                                f"{params['fragment_area']:.4g} m^2 over {surface.area():.4g} m^2 of surface) "
+                                f"exceed max_shards = {int(limit)}")
     else:
         estimate = predicted_shards(params) * plies
         if estimate > limit:
             raise FractureError(f"predicted {estimate:.0f} shards ({int(params['radials'])} radials x "
                                 f"{int(params['concentrics'])} concentrics{f' x {plies} plies' if plies > 1 else ''})"
                                 f" exceed max_shards = {int(limit)}")
-    if kind == GlassType.CHEMICALLY_STRENGTHENED:
-        notes.append("chemically strengthened glass on a curved pane: radial pattern used (its fragment "
-                     "tessellation is not laid out on surfaces yet)")
     t1 = time.perf_counter()
     seed = seed_of(contact)
     rho = material.density
@@ -233,36 +232,37 @@ def run_curved(contact: CurvedContact, overrides: Mapping[str, float] | None = N
         release = diced.release_time
         layout = CurvedLayout(diced.chart, side, solid_volume)
         check_volume = solid_volume
-    elif flat is not None and kind != GlassType.TEMPERED:
-        say(f"derived: {int(params['radials'])} radials, {int(params['concentrics'])} concentrics (curved pane, "
-            "cracks carried past the log map's chart)")
-        polar = pattern(geodesic_pattern.domain(layout_chart, reach), impact, params.values, seed)
-        edge = float(np.sqrt(np.median(surface.triangle_areas())))
-        cracks, carried_from = geodesic_pattern.carry(polar, layout_chart, flat, CARRY_SPACING * edge)
+    elif kind == GlassType.CHEMICALLY_STRENGTHENED:
+        rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(4)[3])
+        frag = curved_chemical.fragment(layout_chart, flat, params["fragment_area"], params["min_shard_area"], rng,
+                                        pane.id)
+        say(f"chemically strengthened curved pane: {len(frag.faces)} fragments")
+        notes += frag.notes
         t2 = time.perf_counter()
-        scale = float(np.median(curved_dicing._uv_area(flat) / surface.triangle_areas()))
-        faces = merge_slivers(split(flat.polygon, cracks), params["min_shard_area"] * scale)
-        shards = shards_on_surface(flat, faces, h, rho, pane.solid)
+        shards = shards_on_surface(frag.chart, frag.faces, h, rho, pane.solid)
+        cracks = CrackPattern([], np.zeros(0, np.uint8), frag.chart.uv[source], headings=np.zeros(0))
         patterns = [cracks]
         release = np.zeros(len(shards))
-        layout = CurvedLayout(flat, side, solid_volume, polar=polar, carried_from=carried_from)
+        layout = CurvedLayout(frag.chart, side, solid_volume)
         check_volume = solid_volume
     else:
-        say(f"derived: {int(params['radials'])} radials, {int(params['concentrics'])} concentrics (curved pane)")
-        if 0.0 < left_out < CARRY_MIN_SHARE:
+        carried = "cracks carried past the log map's chart" if flat is not None else "curved pane"
+        say(f"derived: {int(params['radials'])} radials, {int(params['concentrics'])} concentrics ({carried})")
+        if flat is None and 0.0 < left_out < CARRY_MIN_SHARE:
             notes.append(f"cracks stop at the cut locus of the impact's geodesic polar chart, which leaves out "
                          f"{100 * left_out:.2g} % of the glass (under {100 * CARRY_MIN_SHARE:g} %: not carried past)")
-        elif left_out > 0.0:
+        elif flat is None and left_out > 0.0:
             notes.append("cracks stop at the cut locus: the pane has no single flat chart (it is not disc-like, or "
                          "it is a long tube such as a bottle), so they are laid out in the impact's geodesic polar "
                          "chart only")
-        cracks = pattern(layout_chart.polygon, impact, params.values, seed)
+        edge = float(np.sqrt(np.median(surface.triangle_areas())))
+        radial = curved_radial.lay_out(layout_chart, flat, reach, params.values, seed, CARRY_SPACING * edge)
         t2 = time.perf_counter()
-        faces = merge_slivers(split(layout_chart.polygon, cracks), params["min_shard_area"])
-        shards = shards_on_surface(layout_chart, faces, h, rho, pane.solid)
+        shards = shards_on_surface(radial.chart, radial.faces, h, rho, pane.solid)
+        cracks = radial.cracks
         patterns = [cracks]
         release = np.zeros(len(shards))
-        layout = CurvedLayout(layout_chart, side, solid_volume)
+        layout = CurvedLayout(radial.chart, side, solid_volume, polar=radial.polar, carried_from=radial.carried_from)
         check_volume = solid_volume
     t3 = time.perf_counter()
     if len(shards) > limit:
@@ -275,290 +275,5 @@ def run_curved(contact: CurvedContact, overrides: Mapping[str, float] | None = N
                           patterns=patterns, laminate=report, notes=notes, layout=layout, release_time=release)
 
 
-def pane_volume(surface: Surface, normals: np.ndarray, thickness: float) -> float:
-    """Volume (m^3) of the whole pane solid: both faces and the rim wall."""
-    owner = np.zeros(len(surface.triangles), np.int64)
-    shards = build(surface.vertices, normals, thickness, surface.triangles, owner, 1,
-                   lambda a, b: np.ones(len(a), bool), 1.0)
-    return float(shards.volume[0])
-
-
 def _solid_volume(pane: CurvedPane, surface: Surface, normals: np.ndarray) -> float:
     return pane.solid.volume if pane.solid is not None else pane_volume(surface, normals, pane.thickness)
-
-
-def shards_on_surface(layout: Chart, faces: np.ndarray, thickness: float, density: float,
-                      solid: PaneSolid | None = None) -> Shards:
-    """The curved prisms of chart ``faces`` (oriented polygons in uv, m), plus the surface beyond the chart."""
-    # -- overlay: node the faces' outlines with the chart triangles' edges, then polygonize the pieces
-    lines = np.concatenate([_unique_segments(faces), _interior_edges(layout)])
-    pieces = shapely.get_parts(shapely.polygonize(shapely.get_parts(shapely.union_all(lines))))
-    probe = shapely.point_on_surface(pieces)
-    face_tree = shapely.STRtree(faces)
-    p_idx, f_idx = face_tree.query(probe, predicate="within")
-    piece_face = np.full(len(pieces), -1, np.int64)
-    piece_face[p_idx] = f_idx
-    keep = piece_face >= 0
-    pieces, probe, piece_face = pieces[keep], probe[keep], piece_face[keep]
-    piece_tri = layout.locate(shapely.get_coordinates(probe))
-    # -- piece rings: global vertices by exact chart coordinates
-    rings, ring_piece = shapely.get_rings(pieces, return_index=True)
-    xy, ring_of = shapely.get_coordinates(rings, return_index=True)
-    last = np.r_[ring_of[1:] != ring_of[:-1], True]
-    xy, ring_of = xy[~last], ring_of[~last]
-    uniq, gid, _count = _unique_rows(xy)
-    vertex_tri = np.empty(len(uniq), np.int64)
-    vertex_tri[gid] = piece_tri[ring_piece[ring_of]]
-    points, normals = layout.lift(uniq, vertex_tri)
-    # -- cap triangles: a fan for every convex one-ring piece (most of them), earcut for the rest
-    ring_counts = np.bincount(ring_of, minlength=len(rings))
-    ring_end = np.cumsum(ring_counts)
-    piece_ring_bounds = np.searchsorted(ring_piece, np.arange(len(pieces) + 1))
-    xy_c = np.ascontiguousarray(xy)
-    local, tri_piece = _cap_triangles(xy_c, ring_counts, ring_end, piece_ring_bounds)
-    # a fan or an earcut call winds all its triangles alike: the sign of a piece's summed area is robust where a
-    # near-degenerate triangle's own sign is not
-    a, b, c = xy_c[local[:, 0]], xy_c[local[:, 1]], xy_c[local[:, 2]]
-    signed = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
-    flip = (np.bincount(tri_piece, weights=signed, minlength=len(pieces)) < 0)[tri_piece]
-    local[flip] = local[flip][:, ::-1]
-    cap = gid[local]
-    owner = piece_face[tri_piece]
-    n_faces = len(faces)
-    # -- the surface beyond the chart: one shard per connected piece, sewn along the chart's edge
-    n_chart_vertices = len(uniq)
-    rim_xy = _rim_lines(layout)
-    g_points, g_normals, extra_shards, rim_beyond = points, normals, 0, None
-    if not layout.inside.all():
-        cap_out, owner_out, g_points, g_normals, extra_shards, rim_beyond = _beyond(layout, uniq, points, normals,
-                                                                                   n_faces)
-        cap = np.concatenate([cap, cap_out])
-        owner = np.concatenate([owner, owner_out])
-    tol = _tol(layout)
-
-    def rim_edge(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        out = np.zeros(len(a), bool)
-        # a wall walked both ways (by the shards on its two sides) is a crack: only the others can be rim
-        n_all = np.int64(len(g_points))
-        shared = np.isin(a * n_all + b, b * n_all + a)
-        chart_edge = (a < n_chart_vertices) & (b < n_chart_vertices) & ~shared
-        if rim_xy is not None and chart_edge.any():
-            mid = 0.5 * (uniq[a[chart_edge]] + uniq[b[chart_edge]])
-            out[chart_edge] = shapely.dwithin(rim_xy, shapely.points(mid), tol)
-        if rim_beyond is not None:
-            other = ~chart_edge & ~shared
-            out[other] = rim_beyond(a[other], b[other])
-        return out
-
-    return cut_shards(g_points, g_normals, thickness, cap, owner, n_faces + extra_shards, rim_edge, density, solid)
-
-
-def _cap_triangles(xy: np.ndarray, ring_counts: np.ndarray, ring_end: np.ndarray, piece_ring_bounds: np.ndarray):
-    """Triangles (local vertex ids into ``xy``) of every piece, and their piece: rings packed in ``xy``.
-
-    A piece of one convex ring (every turn of one sign, to rounding) is fanned from its sharpest corner,
-    in numpy; earcut takes the others, one polygon at a time. Windings are not settled here.
-    """
-    n_pieces = len(piece_ring_bounds) - 1
-    ring_start = ring_end - ring_counts
-    ring_id = np.repeat(np.arange(len(ring_counts)), ring_counts)
-    pos = np.arange(len(xy)) - ring_start[ring_id]
-    nxt = np.where(pos + 1 == ring_counts[ring_id], ring_start[ring_id], np.arange(len(xy)) + 1)
-    prv = np.where(pos == 0, ring_end[ring_id] - 1, np.arange(len(xy)) - 1)
-    e0, e1 = xy - xy[prv], xy[nxt] - xy
-    cross = e0[:, 0] * e1[:, 1] - e0[:, 1] * e1[:, 0]
-    sine = cross / np.maximum(np.linalg.norm(e0, axis=1) * np.linalg.norm(e1, axis=1), 1e-300)
-    ring_piece = np.repeat(np.arange(n_pieces), np.diff(piece_ring_bounds))
-    one_ring = np.diff(piece_ring_bounds) == 1
-    # winding of the ring: sign of its summed cross; convex means no turn against it
-    turn = np.bincount(ring_id, weights=cross, minlength=len(ring_counts))
-    against = np.bincount(ring_id, weights=(sine * np.sign(turn)[ring_id]) < -1e-12, minlength=len(ring_counts))
-    convex_ring = (against == 0) & (ring_counts >= 3)
-    fan_piece = one_ring & convex_ring[piece_ring_bounds[:-1].clip(max=len(ring_counts) - 1)]
-    fan_ring = piece_ring_bounds[:-1][fan_piece]
-    # the fan's apex: the sharpest corner (largest |sine|) of each ring
-    order = np.lexsort((-np.abs(sine), ring_id))
-    first = np.searchsorted(ring_id[order], np.arange(len(ring_counts)))
-    apex = pos[order[np.minimum(first, len(order) - 1)]]
-    n = ring_counts[fan_ring]
-    tri_ring = np.repeat(fan_ring, n - 2)
-    k = np.arange(len(tri_ring)) - np.repeat(np.cumsum(n - 2) - (n - 2), n - 2) + 1
-    nr, st, ap = ring_counts[tri_ring], ring_start[tri_ring], apex[tri_ring]
-    fan = np.stack([st + ap, st + (ap + k) % nr, st + (ap + k + 1) % nr], axis=1)
-    caps, owners = [fan], [ring_piece[tri_ring]]
-    rest = np.nonzero(~fan_piece)[0]
-    bounds, ends, starts = piece_ring_bounds.tolist(), ring_end.tolist(), ring_start.tolist()
-    one = {}                                    # the ring-end array of a one-ring polygon of n vertices
-    triangulate = mapbox_earcut.triangulate_float64
-    cut, bases = [], []
-    for p in rest.tolist():
-        r0, r1 = bounds[p], bounds[p + 1]
-        base, end = starts[r0], ends[r1 - 1]
-        if r1 - r0 == 1:
-            rel = one.get(end - base)
-            if rel is None:
-                rel = one[end - base] = np.array([end - base], np.uint32)
-        else:
-            rel = np.array(ends[r0:r1], np.uint32) - np.uint32(base)
-        cut.append(triangulate(xy[base:end], rel))
-        bases.append(base)
-    if cut:
-        counts = np.array([len(c) for c in cut], np.int64) // 3
-        caps.append(np.concatenate(cut).astype(np.int64).reshape(-1, 3) + np.repeat(bases, counts)[:, None])
-        owners.append(np.repeat(rest, counts))
-    return np.concatenate(caps), np.concatenate(owners)
-
-
-def _tol(layout: Chart) -> float:
-    return 1e-9 * max(1.0, float(np.abs(layout.uv).max()))
-
-
-def _rim_lines(layout: Chart):
-    """The mesh rim inside the chart, as lines in uv (or None)."""
-    rim = layout.surface.boundary_edges()
-    in_chart = np.zeros(len(layout.surface.vertices), bool)
-    in_chart[layout.surface.triangles[layout.inside].ravel()] = True
-    rim = rim[in_chart[rim[:, 0]] & in_chart[rim[:, 1]]]
-    if len(rim) == 0:
-        return None
-    lines = shapely.multilinestrings(shapely.linestrings(layout.uv[rim]))
-    shapely.prepare(lines)
-    return lines
-
-
-def _beyond(layout: Chart, uniq: np.ndarray, points: np.ndarray, normals: np.ndarray, first_shard: int):
-    """Cap triangles of the surface outside the chart, one shard per connected piece.
-
-    Returns (cap, owner, all points, all normals, number of new shards, rim test of an edge (a, b) beyond).
-    Mesh vertices on the chart's edge keep their chart ids; points the chart's faces put on a chart-edge
-    mesh edge are inserted into the outside triangle there, so both sides share the same vertices.
-    """
-    surface = layout.surface
-    tris = surface.triangles
-    outside = ~layout.inside
-    adjacency = _triangle_adjacency(tris, len(surface.vertices))
-    in_chart_vertex = np.zeros(len(surface.vertices), bool)
-    in_chart_vertex[tris[layout.inside].ravel()] = True
-    # global ids of mesh vertices: chart vertices by their exact uv, the rest appended
-    gid_of = np.full(len(surface.vertices), -1, np.int64)
-    chart_vs = np.nonzero(in_chart_vertex)[0]
-    pos = _find_rows(uniq, layout.uv[chart_vs])
-    gid_of[chart_vs] = pos
-    rest = np.nonzero(~in_chart_vertex)[0]
-    gid_of[rest] = len(uniq) + np.arange(len(rest))
-    all_points = np.vstack([points, surface.vertices[rest]])
-    all_normals = np.vstack([normals, layout.normals[rest]])
-    # chart-edge mesh edges: edges of outside triangles with both ends in the chart and an inside neighbour
-    out_ids = np.nonzero(outside)[0]
-    remaining = outside.copy()
-    owner_of_tri = np.full(len(tris), -1, np.int64)
-    n_new = 0
-    while remaining.any():
-        seed = np.nonzero(remaining)[0][:1]
-        comp = _component(adjacency, remaining, seed)
-        owner_of_tri[comp] = first_shard + n_new
-        remaining &= ~comp
-        n_new += 1
-    chart_xy_tree = shapely.STRtree(shapely.points(uniq))
-    caps, owners = [], []
-    tol = _tol(layout)
-    for f in out_ids:
-        corner = tris[f]
-        ring = []
-        for k in range(3):
-            a, b = corner[k], corner[(k + 1) % 3]
-            ring.append(gid_of[a])
-            if in_chart_vertex[a] and in_chart_vertex[b]:
-                seg = shapely.linestrings(layout.uv[[a, b]])
-                near = chart_xy_tree.query(seg, predicate="dwithin", distance=tol)
-                ua, ub = layout.uv[a], layout.uv[b]
-                d = ub - ua
-                s = ((uniq[near] - ua) @ d) / (d @ d)
-                inner = (s > 1e-12) & (s < 1 - 1e-12)
-                for q in near[inner][np.argsort(s[inner])]:
-                    ring.append(int(q))
-        ring = np.array(ring, np.int64)
-        if len(ring) == 3:
-            caps.append(ring[None, :])
-        else:
-            # triangulate in the triangle's own plane
-            p = all_points[ring]
-            e1 = p[1] - p[0]
-            e1 /= np.linalg.norm(e1)
-            nrm = np.cross(p[1] - p[0], p[-1] - p[0])
-            e2 = np.cross(nrm / np.linalg.norm(nrm), e1)
-            plane = np.stack([(p - p[0]) @ e1, (p - p[0]) @ e2], axis=1)
-            local = mapbox_earcut.triangulate_float64(plane, np.array([len(ring)], np.uint32)).astype(np.int64)
-            caps.append(_ccw(plane, local.reshape(-1, 3), ring[local].reshape(-1, 3)))
-        owners.append(np.full(len(caps[-1]), owner_of_tri[f]))
-    # the mesh rim beyond the chart: edges between two outside-or-chart-edge vertices on a rim mesh edge
-    rim = surface.boundary_edges()
-    rim_g = np.sort(gid_of[rim], axis=1)
-    n_all = len(all_points)
-    rim_keys = rim_g[:, 0] * n_all + rim_g[:, 1]
-
-    def rim_test(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        lo, hi = np.minimum(a, b), np.maximum(a, b)
-        return np.isin(lo * n_all + hi, rim_keys)
-
-    return np.concatenate(caps), np.concatenate(owners), all_points, all_normals, n_new, rim_test
-
-
-def _interior_edges(layout: Chart) -> np.ndarray:
-    """The chart triangles' edges inside the chart, as 2-point linestrings in uv.
-
-    The chart's own outline is left to the faces' outlines: a crack's end noded onto it lies on it only to
-    rounding, and a second copy of the outline would cut a zero-width sliver there.
-    """
-    tris = layout.surface.triangles[layout.inside]
-    edges = np.sort(np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]]), axis=1)
-    uniq, _inverse, count = _unique_rows(edges)
-    inner = uniq[count == 2]
-    return shapely.linestrings(layout.uv[inner])
-
-
-def _unique_segments(faces: np.ndarray) -> np.ndarray:
-    """Every edge of the faces' rings once (a shared edge is in two faces), as 2-point linestrings."""
-    rings = shapely.get_rings(faces)
-    xy, ring_of = shapely.get_coordinates(rings, return_index=True)
-    same = ring_of[1:] == ring_of[:-1]
-    seg = np.stack([xy[:-1][same], xy[1:][same]], axis=1)                # (S, 2, 2)
-    swap = (seg[:, 0, 0] > seg[:, 1, 0]) | ((seg[:, 0, 0] == seg[:, 1, 0]) & (seg[:, 0, 1] > seg[:, 1, 1]))
-    seg[swap] = seg[swap][:, ::-1]
-    seg = _unique_rows(seg.reshape(-1, 4))[0].reshape(-1, 2, 2)
-    return shapely.linestrings(seg)
-
-
-def _unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``np.unique(rows, axis=0, return_inverse=True, return_counts=True)`` (lexicographic order), by one lexsort."""
-    if len(rows) == 0:
-        return rows[:0], np.zeros(0, np.int64), np.zeros(0, np.int64)
-    order = np.lexsort(rows.T[::-1])
-    ordered = rows[order]
-    new = np.r_[True, np.any(ordered[1:] != ordered[:-1], axis=1)]
-    group = np.cumsum(new) - 1
-    inverse = np.empty(len(rows), np.int64)
-    inverse[order] = group
-    return ordered[new], inverse, np.bincount(group)
-
-
-def _ccw(xy: np.ndarray, local: np.ndarray, ids: np.ndarray) -> np.ndarray:
-    """``ids`` of one earcut call, all flipped if counter-clockwise is not their winding in ``xy``.
-
-    Earcut winds every triangle of a call the same way; the sign of their summed area is robust where a
-    near-degenerate triangle's own sign is not.
-    """
-    a, b, c = xy[local[:, 0]], xy[local[:, 1]], xy[local[:, 2]]
-    area = ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])).sum()
-    return ids if area >= 0 else ids[:, ::-1]
-
-
-def _find_rows(table: np.ndarray, rows: np.ndarray) -> np.ndarray:
-    """Index of each of ``rows`` in the lexicographically sorted unique ``table`` (exact match)."""
-    view = np.ascontiguousarray(table).view([("x", float), ("y", float)]).ravel()
-    keys = np.ascontiguousarray(rows).view([("x", float), ("y", float)]).ravel()
-    pos = np.searchsorted(view, keys)
-    pos = np.minimum(pos, len(view) - 1)
-    if np.any(view[pos] != keys):
-        raise FractureError("internal: a chart-edge vertex is missing from the shard vertices")
-    return pos
