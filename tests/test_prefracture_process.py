@@ -70,3 +70,30 @@ def test_a_fracture_node_that_dies_after_the_forecast_does_not_break_the_sim(rig
     assert swap["forecast"] and swap["contact_id"] == answered["contact_id"] and swap["shards"] == answered["shards"]
     assert swap["momentum_error"] < 1e-9
     assert not [e for e in rig.events if e["event"] in ("timeout", "error", "fracture_failed")]
+
+
+def test_a_parameter_set_after_the_forecast_voids_it_and_the_contact_gets_the_new_value(rig):
+    """`ros2 param set /fracture_node radials 7` between the forecast's answer and the contact: the forecast goes
+    (its shards were made with the old value), and the swap's shards are the ones with 7 radials, on `shards`."""
+    from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+
+    _, shards = _listen(rig)
+    rig.fracture()
+    rig.sim(scene_dict(**{**FAR, "world.duration": 2.2}), "start_paused:=true", "real_time:=true")
+    wait_subscribed(rig, "/contacts", 1)
+    setter = rig.node.create_client(SetParameters, "/fracture_node/set_parameters")
+    assert setter.wait_for_service(timeout_sec=60)
+    rig.resume()
+    rig.wait_event("forecast_answered")
+    assert not any(e["event"] == "contact" for e in rig.events)
+    value = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=7)
+    future = setter.call_async(SetParameters.Request(parameters=[ParameterMsg(name="radials", value=value)]))
+    assert spin_until(rig.executor, future.done, 30) and future.result().results[0].successful
+    void = rig.wait_event("forecast_void")[0]
+    assert "parameters of /fracture_node changed" in void["reason"]
+    swap = rig.wait_event("swap", timeout=30)[0]
+    assert spin_until(rig.executor, lambda: any(s.contact_id == swap["contact_id"] for s in shards), 30)
+    answer = next(s for s in shards if s.contact_id == swap["contact_id"])
+    assert answer.parameters.radials.value == 7 and len(answer.vertex_offsets) == swap["shards"]
+    assert swap["momentum_error"] < 1e-9

@@ -307,6 +307,7 @@ class SimNode(Prefracture, Node):
     def _on_contact(self, contact, real_time: bool) -> None:
         world = self.world
         speed = float(abs(np.dot(contact.velocity, contact.normal)))
+        self._void_on_parameter_change()
         forecast = world.forecast_for(contact)        # pre-fracture: the forecast of this contact, if it holds
         if not world.breaks(contact):
             if forecast is not None:

@@ -16,6 +16,10 @@ counts when it comes first. The fracture node may die after answering: the swap 
 
 Parameters (both live, from the next step): ``forecast`` (bool; off discards every forecast and its bodies) and
 ``forecast_horizon`` (s).
+
+A forecast's answer was made with the fracture node's parameters of that moment. Any other node's parameter
+change on ``/parameter_events`` (``ros2 param set /fracture_node radials 12``) voids every forecast not yet swapped,
+so the real contact is fractured with the new values; the next attempt asks again.
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ import math
 import time
 
 from glass_fracture_msgs_py.srv import Fracture
+from rcl_interfaces.msg import ParameterEvent
 
 from .convert import contact_to_msg, shard_set_from_msg
 
@@ -46,6 +51,8 @@ class Prefracture:
         self._horizon = float(self.get_parameter("forecast_horizon").value)
         self._forecasts: dict[int, object] = {}      # contact id -> world Forecast asked for (or being used)
         self._next_forecast: dict[int, int] = {}     # id(impactor spec) -> world step of the next attempt
+        self._changed_node = ""                        # a node whose parameters changed since the last check
+        self.create_subscription(ParameterEvent, "/parameter_events", self._on_parameter_event, 100)
 
     def _reset_prefracture(self) -> None:
         for f in self._forecasts.values():
@@ -61,6 +68,7 @@ class Prefracture:
     def _forecast_step(self, real_time: bool) -> None:
         """After a step: drop voided forecasts, park answered ones, ask for new ones (lockstep: wait and park)."""
         world = self.world
+        self._void_on_parameter_change()
         if not self._forecast_on:
             for f in list(world.forecasts):
                 world.drop(f, "forecast switched off")
@@ -99,6 +107,14 @@ class Prefracture:
                     self._park(f)
         if not real_time and world.parking():
             world.park_some(math.inf)
+
+    def _void_on_parameter_change(self) -> None:
+        """Another node's parameters changed: every forecast not yet swapped goes (its answer may be stale)."""
+        with self._lock:
+            changed, self._changed_node = self._changed_node, ""
+        if changed:
+            for f in list(self.world.forecasts):
+                self.world.drop(f, f"parameters of {changed} changed")
 
     def _ask(self, f) -> None:
         f.contact_id, seed = self._ids(f.contact.index)
@@ -149,6 +165,14 @@ class Prefracture:
             self.world.park_some(time.monotonic() + ahead - PARK_MARGIN)
 
     # -- the executor thread ----------------------------------------------------------------------------
+    def _on_parameter_event(self, event: ParameterEvent) -> None:
+        # new_parameters alone is a node starting up (every rclpy node declares use_sim_time): not a change
+        if event.node == self.get_fully_qualified_name() or not (event.changed_parameters or event.deleted_parameters):
+            return
+        with self._lock:
+            self._changed_node = event.node
+            for f in self._forecasts.values():
+                f.awaited = False               # a contact waiting for this answer takes the topic's instead
     def _on_forecast_answer(self, f, future) -> None:
         if future.cancelled() or future.exception() is not None:
             return
