@@ -11,10 +11,9 @@ import shapely
 from glass_fracture_api import FaceKind
 from glass_fracture_api.frames import matrix_quaternion
 
-from .. import clusters as geometry, laminate, mesh_pane
+from .. import laminate, mesh_pane
 from ..convex import shard_collision_pieces, write_obj
 from ..momentum import distribute, principal_frame
-from .primitives import primitive_boxes
 from .records import Contact, ShardSet, SwapReport, _ShardBodies
 
 #: Collision margin of shard hulls (m). Bullet's default (0.04 m) is several times a pane's thickness.
@@ -30,8 +29,6 @@ CONTACT_BREAKING, BULLET_BREAKING = 0.002, 0.02
 
 class Swap:
     """World mixin: building shard bodies at the swap and freeing them when the dicing front passes."""
-
-    primitives = True          # small convex shards collide as boxes of their own inertia (world/primitives.py)
 
     def swap(self, contact: Contact, shards: ShardSet) -> SwapReport:
         """Replace the struck pane by its shards and share the impactor's momentum with them."""
@@ -76,23 +73,15 @@ class Swap:
         speeds = np.linalg.norm(transfer.shard_velocities, axis=1)
         friction, restitution = material.get("friction", 0.9), material.get("restitution", 0.3)
         release = shards.release_time if shards.release_time is not None and len(shards.release_time) == n else None
-        boxes = np.full((n, 3), np.nan)
-        if self.primitives and pane.spec.mesh is None:
-            boxes = primitive_boxes(shards.meshes, shards.pieces, np.asarray(shards.mass, float), moments, axes,
-                                    shards.centroid, SHARD_MARGIN)
         for i, (vertices, triangles, kinds) in enumerate(shards.meshes):
-            if not np.isnan(boxes[i, 0]):           # a small convex shard: a box primitive (world/primitives.py)
-                shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=boxes[i].tolist(), physicsClientId=c)
-                hull = geometry.box_corners(boxes[i][None])[0]
+            if pane.spec.mesh is not None:      # a curved shard: its flat pieces in its own plane, through its sag
+                prisms = mesh_pane.curved_pieces(vertices, triangles, kinds, shards.centroid[i], shards.inertia[i],
+                                                 SHARD_MARGIN)
+            elif shards.pieces is not None:
+                prisms = shards.pieces[i]
             else:
-                if pane.spec.mesh is not None:      # a curved shard: its flat pieces in its own plane, through its sag
-                    prisms = mesh_pane.curved_pieces(vertices, triangles, kinds, shards.centroid[i],
-                                                     shards.inertia[i], SHARD_MARGIN)
-                elif shards.pieces is not None:
-                    prisms = shards.pieces[i]
-                else:
-                    prisms = self._own_pieces(vertices, triangles, kinds)
-                shape, hull = self._collision_shape([(q - shards.centroid[i]) @ axes[i] for q in prisms])
+                prisms = self._own_pieces(vertices, triangles, kinds)
+            shape, hull = self._collision_shape([(q - shards.centroid[i]) @ axes[i] for q in prisms])
             hull_vertices.append(hull)
             mass = float(shards.mass[i])
             body = p.createMultiBody(mass, shape, basePosition=positions[i].tolist(), baseOrientation=orientations[i],
