@@ -30,11 +30,17 @@ class Frame:
 
 
     def _release_pushed(self) -> None:
-        """Held shards whose contacts push harder than the frame holds (N) leave it."""
-        a, b, _, force = self._contacts()
+        """Held shards whose contacts push harder than the frame holds (N) leave it.
+
+        A resting held shard is static: a body that strikes it wakes it first (world/rest.py), then it is weighed.
+        """
+        awake = [body for body in self.held if body not in self.resting]
+        if not awake:
+            return
+        a, b, _, force = self._contacts_of(awake)
         if not len(a):
             return
-        held = np.fromiter(self.held, int, len(self.held))
+        held = np.array(awake, int)
         where = np.full(int(max(a.max(), b.max(), held.max())) + 1, -1)
         where[held] = np.arange(len(held))
         total = np.zeros(len(held))

@@ -16,6 +16,10 @@ MOVING_GROUP, RESTING_GROUP = 1, 4
 WAKE_SPEED = 0.05
 #: m: a shard deeper than this in anything it touches is not sent to sleep (twice the collision margin)
 SLEEP_DEPTH = 2 * SHARD_MARGIN
+#: bodies up to which the contacts of a few bodies are asked body by body: pybullet builds a tuple for every
+#: contact point it returns, and a pile keeps the last points of its resting shards (static against static, no
+#: longer updated) in the world's list
+FEW_BODIES = 48
 
 
 class Rest:
@@ -39,6 +43,27 @@ class Rest:
         self._contact_step, self._contact_arrays = self.steps, out
         return out
 
+    def _contacts_of(self, bodies) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The contact points of the last step that involve any of ``bodies`` (as :meth:`_contacts`)."""
+        bodies = list(bodies)
+        if len(bodies) > FEW_BODIES or self._contact_step == self.steps:
+            a, b, distance, force = self._contacts()
+            if not len(a):
+                return a, b, distance, force
+            mine = np.isin(a, bodies) | np.isin(b, bodies)
+            return a[mine], b[mine], distance[mine], force[mine]
+        rows, seen = [], set()
+        for body in bodies:
+            for cp in pybullet.getContactPoints(bodyA=body, physicsClientId=self.client):
+                if cp[2] not in seen:           # a pair of two asked bodies comes once
+                    rows.append(cp[1:3] + cp[8:10])
+            seen.add(body)
+        if not rows:
+            empty = np.zeros(0)
+            return empty.astype(int), empty.astype(int), empty, empty
+        table = np.array(rows)
+        return table[:, 0].astype(int), table[:, 1].astype(int), table[:, 2], table[:, 3]
+
     def _sleep_calm_shards(self) -> None:
         """Shards calm for SLEEP_AFTER s rest as static bodies (mass 0) until an awake body strikes them.
 
@@ -48,7 +73,9 @@ class Rest:
         """
         p, c = pybullet, self.client
         resting = self.resting
-        a, b, distance, _ = self._contacts()
+        # what matters is what the awake bodies touch: resting shards they strike, and how deep each one is
+        awake = [b for s in self.shard_sets for b in s.bodies if b not in resting]
+        a, b, distance, _ = self._contacts_of(awake + [imp.body for imp in self.impactors])
         if resting and len(a):
             a_rests = np.isin(a, list(resting))
             b_rests = np.isin(b, list(resting))
