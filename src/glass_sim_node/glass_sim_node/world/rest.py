@@ -65,7 +65,8 @@ class Rest:
         return table[:, 0].astype(int), table[:, 1].astype(int), table[:, 2], table[:, 3]
 
     def _sleep_calm_shards(self) -> None:
-        """Shards calm for SLEEP_AFTER s rest as static bodies (mass 0) until an awake body strikes them.
+        """Shards calm for SLEEP_AFTER s rest as static bodies (mass 0) until an awake body strikes them or lies
+        deeper than SLEEP_DEPTH inside them.
 
         Bullet sleeps whole islands only, and a pile of touching shards is one island that any jittering
         shard keeps awake (and costly). A resting shard made static leaves its island; it wakes (its mass
@@ -83,7 +84,10 @@ class Rest:
             still = np.where(a_rests, a, b)[mixed]
             other = np.where(a_rests, b, a)[mixed]
             speeds = {o: float(np.linalg.norm(p.getBaseVelocity(int(o), physicsClientId=c)[0])) for o in set(other)}
-            for body in set(still[[speeds[o] > WAKE_SPEED for o in other]].tolist()):
+            # struck, or holding an awake body inside it: static, a resting shard would press a shard under it
+            # into the floor for good (neither can give way), so it moves again and the solver parts them
+            deep = distance[mixed] < -SLEEP_DEPTH
+            for body in set(still[np.array([speeds[o] > WAKE_SPEED for o in other], bool) | deep].tolist()):
                 if body in resting:
                     self.wake(body)
         # deepest contact of each body (m, negative inside; 0 without contacts)
