@@ -107,6 +107,45 @@ def test_shards_come_to_rest_on_the_floor_and_sleep():
     assert np.count_nonzero(speeds == 0.0) >= 0.8 * len(speeds)  # at rest: resting shards are static
 
 
+def test_a_resting_shard_with_a_shard_inside_it_moves_again():
+    """A resting shard is static: a shard pressed into it could never give way. Weightless, the untouched shards
+    rest where they broke; one laid 1 mm deep between two others (through the thickness, at rest: no strike)
+    wakes them, and the three part."""
+    import pybullet
+    from glass_sim_node.world.rest import SLEEP_AFTER, SLEEP_CHECK, SLEEP_DEPTH
+    world = make_world(scene_dict(**{"world.gravity": [0, 0, 0]}))
+    c = run_until_contact(world)
+    shards = shards_for(c, falloff=0.0)
+    world.swap(c, shards)
+    s = world.shard_sets[0]
+    far = np.argsort(-np.linalg.norm(shards.centroid[:, :2] - c.point_pane[:2], axis=1))
+    while world.time < c.time + SLEEP_AFTER + 3 * SLEEP_CHECK * world.dt:
+        world.step()
+    below, middle, above = (s.bodies[int(k)] for k in far[:3])
+    assert {below, middle, above} <= set(world.resting)
+    world.wake(middle)
+    normal = world.panes[0].rotation[:, 2]
+    base, _ = world.body_poses([below])
+    for k, body in ((1, middle), (2, above)):      # each 1 mm deep in the one before, through the thickness
+        _, quat = world.body_poses([body])
+        pose = ((base[0] + k * (H - 0.001) * normal).tolist(), quat[0].tolist())
+        pybullet.resetBasePositionAndOrientation(body, *pose, physicsClientId=world.client)
+        if body in world.rest_pose:
+            world.rest_pose[body] = pose
+
+    def deepest():
+        return min(cp[8] for pair in ((below, middle), (middle, above))
+                   for cp in pybullet.getClosestPoints(*pair, 0.0, physicsClientId=world.client))
+
+    assert deepest() < -SLEEP_DEPTH
+    for _ in range(SLEEP_CHECK + 1):
+        world.step()
+    assert below not in world.resting and above not in world.resting    # the shard inside them moved them
+    for _ in range(120):
+        world.step()
+    assert deepest() >= -SLEEP_DEPTH                      # and the solver parted them
+
+
 def test_framed_pane_holds_its_edge_shards():
     framed = make_world(scene_dict(**{"panes.0.framed": True}))
     c = run_until_contact(framed)

@@ -16,9 +16,10 @@ MOVING_GROUP, RESTING_GROUP = 1, 4
 WAKE_SPEED = 0.05
 #: m: a shard deeper than this in anything it touches is not sent to sleep (twice the collision margin)
 SLEEP_DEPTH = 2 * SHARD_MARGIN
-#: bodies up to which the contacts of a few bodies are asked body by body: pybullet builds a tuple for every
-#: contact point it returns, and a pile keeps the last points of its resting shards (static against static, no
-#: longer updated) in the world's list
+#: awake shards up to which the contacts of a few bodies are asked body by body: pybullet builds a tuple for
+#: every contact point it returns, and a pile keeps the last points of its resting shards (static against
+#: static, no longer updated) in the world's list; while many shards move, one query for all is cheaper (each
+#: per-body query scans every contact manifold in the world)
 FEW_BODIES = 48
 
 
@@ -46,7 +47,8 @@ class Rest:
     def _contacts_of(self, bodies) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The contact points of the last step that involve any of ``bodies`` (as :meth:`_contacts`)."""
         bodies = list(bodies)
-        if len(bodies) > FEW_BODIES or self._contact_step == self.steps:
+        awake = sum(len(s.bodies) for s in self.shard_sets) - len(self.resting)
+        if len(bodies) > FEW_BODIES or awake > FEW_BODIES or self._contact_step == self.steps:
             a, b, distance, force = self._contacts()
             if not len(a):
                 return a, b, distance, force
