@@ -8,8 +8,12 @@ import pybullet
 from .swap import SHARD_MARGIN
 
 #: A shard slower on average than these for SLEEP_AFTER s comes to rest (m/s, rad/s, s); checked every
-#: SLEEP_CHECK steps from its displacement since the last check.
-SLEEP_LINEAR, SLEEP_ANGULAR, SLEEP_AFTER, SLEEP_CHECK = 0.02, 0.2, 0.5, 12
+#: SLEEP_CHECK steps from its displacement since the last check. 0.3 s: by 2 s after the demo's break 400 of its
+#: 666 shards rest instead of 270 (0.35 s once let a shard rest 3 mm in the floor: one pinned under a resting
+#: shard, which now wakes). A shard tied into a laminated sheet waits SHEET_SLEEP_AFTER: resting, it is static
+#: and its joints pull on an anchor that cannot give (at 0.3 s a framed windshield tore a joint in 0.5 s).
+SLEEP_LINEAR, SLEEP_ANGULAR, SLEEP_AFTER, SLEEP_CHECK = 0.02, 0.2, 0.3, 12
+SHEET_SLEEP_AFTER = 0.5
 #: Bullet collision filter groups: moving bodies (Bullet's default group) and resting shards
 MOVING_GROUP, RESTING_GROUP = 1, 4
 #: m/s: a resting shard touched by a body faster than this moves again
@@ -109,6 +113,8 @@ class Rest:
             s.calm = np.where(slow, s.calm + span, 0.0)
             for i in np.nonzero(s.calm >= SLEEP_AFTER)[0]:
                 body = s.bodies[i]
+                if body in self.bonded and s.calm[i] < SHEET_SLEEP_AFTER:
+                    continue
                 s.calm[i] = 0.0
                 if body in resting or any(r[1] == body for r in self.releasing):
                     continue
