@@ -99,6 +99,10 @@ def test_comminution_zone_chips_and_the_pieces_outside_share_their_rim_vertices(
     out, radius = comminute(pane, faces, np.zeros(2), 2.5, 0.01, 1e-8, np.random.default_rng(1))
     assert radius > 0.02 and len(out) > 3 * len(faces)
     assert abs(float(shapely.area(out).sum()) - 1.0) < 1e-12
+    # every corner once per ring (a corner inserted twice would be a zero-length wall)
+    rings = shapely.get_exterior_ring(out)
+    assert all(len(np.unique(shapely.get_coordinates(r)[:-1], axis=0)) == shapely.get_num_coordinates(r) - 1
+               for r in rings)
     # no corner of one face lies on another's edge without being a corner of it too
     xy = np.unique(shapely.get_coordinates(out), axis=0)
     p_idx, f_idx = shapely.STRtree(shapely.boundary(out)).query(shapely.points(xy), predicate="dwithin",

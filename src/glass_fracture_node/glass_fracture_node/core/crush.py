@@ -159,7 +159,8 @@ def share_rim(rim: shapely.LinearRing, centre: np.ndarray, inner: float, outside
     sides = [_rim_rings(geoms, rim, centre, inner, tol) for geoms in (outside, chips)]
     out = []
     for (xy, ring_of, ring_piece, on, angle), (o_xy, _, _, o_on, o_angle) in zip(sides, sides[::-1]):
-        pts, ang = o_xy[o_on], o_angle[o_on]
+        pts, first = np.unique(o_xy[o_on], axis=0, return_index=True)      # a corner is in several pieces
+        ang = o_angle[o_on][first]
         order = np.argsort(ang)
         pts, ang = pts[order], ang[order]
         pts, ang = np.concatenate([pts, pts, pts]), np.concatenate([ang - 2 * math.pi, ang, ang + 2 * math.pi])
@@ -169,17 +170,20 @@ def share_rim(rim: shapely.LinearRing, centre: np.ndarray, inner: float, outside
         first_of = np.searchsorted(ring_of, ring_of)
         nxt[last] = first_of[last]
         edge = np.nonzero(on & on[nxt])[0]
+        edge = edge[shapely.dwithin(rim, shapely.points(0.5 * (xy[edge] + xy[nxt[edge]])), tol)]   # not a chord
         a0 = angle[edge]
         delta = np.angle(np.exp(1j * (angle[nxt[edge]] - a0)))           # the short way round, signed
         lo, hi = np.minimum(a0, a0 + delta), np.maximum(a0, a0 + delta)
         i0, i1 = np.searchsorted(ang, lo, side="right"), np.searchsorted(ang, hi, side="left")
         n_ins = np.maximum(i1 - i0, 0)
-        if n_ins.sum() == 0:
-            out.append(None)
-            continue
         which = np.repeat(edge, n_ins)
         k = np.arange(n_ins.sum()) - np.repeat(np.cumsum(n_ins) - n_ins, n_ins) + np.repeat(i0, n_ins)
         step = (ang[k] - np.repeat(a0, n_ins)) / np.repeat(delta, n_ins)                   # in (0, 1) along the edge
+        new = ~np.all(pts[k] == xy[which], axis=1) & ~np.all(pts[k] == xy[nxt[which]], axis=1)   # not its ends
+        which, k, step = which[new], k[new], step[new]
+        if len(which) == 0:
+            out.append(None)
+            continue
         key = np.concatenate([np.arange(len(xy)).astype(float), which + 0.5 * step])
         order = np.argsort(key, kind="stable")
         new_xy = np.concatenate([xy, pts[k]])[order]
