@@ -51,7 +51,7 @@ def shards_on_surface(layout: Chart, faces: np.ndarray, thickness: float, densit
     # -- piece rings, packed (the clipped pieces' one ring each last): global vertices by exact chart coordinates
     rings, ring_piece = shapely.get_rings(pieces, return_index=True)
     xy, ring_of = shapely.get_coordinates(rings, return_index=True)
-    last = np.r_[ring_of[1:] != ring_of[:-1], True]
+    last = np.r_[ring_of[1:] != ring_of[:-1], True][:len(ring_of)]
     n_rings = len(rings) + len(fast_count)
     xy = np.concatenate([xy[~last], fast_xy])
     ring_of = np.concatenate([ring_of[~last], np.repeat(np.arange(len(rings), n_rings), fast_count)])
