@@ -211,4 +211,8 @@ def _polygons(xy: np.ndarray, ring_of: np.ndarray, ring_shard: np.ndarray) -> np
     first = np.r_[True, ring_shard[1:] != ring_shard[:-1]]
     if first.all():
         return shapely.polygons(rings)
-    return shapely.polygons(rings[first], holes=rings[~first], indices=ring_shard[~first])
+    out = shapely.polygons(rings[first])
+    holes, owner = rings[~first], ring_shard[~first]
+    for p in np.unique(owner).tolist():                 # few: shapely takes no holes with indices
+        out[p] = shapely.polygons(rings[first][p], holes=holes[owner == p])
+    return out
