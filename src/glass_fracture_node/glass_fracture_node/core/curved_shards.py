@@ -2,9 +2,13 @@
 
 Each face (a polygon in a chart of the mid-surface) is overlaid with the chart triangles, so every cap piece
 lies in one mesh triangle, where the map back to the surface is affine: the shard caps lie exactly on the
-glass's two faces. Each face becomes a curved prism (:mod:`.solid`, cut by :mod:`.cut`): caps at +-h/2 along
-the interpolated normal, walls through the thickness. The surface beyond the chart (past the cut locus) is
-one shard per connected piece, its cap sewn to the chart's shards along their common edge.
+glass's two faces. The faces are first made conforming (no corner of one on another's edge); a face inside one
+triangle is its own piece, a convex face is clipped against its triangles in numpy (:mod:`.clip`), and the
+others' outlines are noded with the triangle edges in numpy and the graph's faces walked (:mod:`.planar`), with
+GEOS as the fallback. Side tests and crossings are computed canonically, so neighbours share their vertices
+exactly. Each face becomes a curved prism (:mod:`.solid`, cut by :mod:`.cut`): caps at +-h/2 along the
+interpolated normal, walls through the thickness. The surface beyond the chart (past the cut locus) is one
+shard per connected piece, its cap sewn to the chart's shards along their common edge.
 """
 
 from __future__ import annotations
@@ -398,34 +402,6 @@ def beyond_pieces(layout: Chart, adjacency=None) -> list[np.ndarray]:
         pieces.append(np.nonzero(comp)[0])
         remaining &= ~comp
     return pieces
-
-
-def _interior_edges(layout: Chart, near: np.ndarray | None = None) -> np.ndarray:
-    """The chart triangles' edges inside the chart, (E, 2, 2) in uv; with ``near`` ((T_inside,) bool over the
-    chart triangles in order) only those of the triangles it marks.
-
-    The chart's own outline is left to the faces' outlines: a crack's end noded onto it lies on it only to
-    rounding, and a second copy of the outline would cut a zero-width sliver there.
-    """
-    tris = layout.surface.triangles[layout.inside]
-    edges = np.sort(np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]]), axis=1)
-    uniq, inverse, count = unique_rows(edges)
-    inner = count == 2
-    if near is not None:
-        inner &= np.bincount(inverse, weights=np.tile(near, 3), minlength=len(uniq)) > 0
-    return layout.uv[uniq[inner]]
-
-
-def _unique_segments(faces: np.ndarray) -> np.ndarray:
-    """Every edge of the faces' rings once (a shared edge is in two faces), (S, 2, 2), lexicographically smaller
-    end first."""
-    rings = shapely.get_rings(faces)
-    xy, ring_of = shapely.get_coordinates(rings, return_index=True)
-    same = ring_of[1:] == ring_of[:-1]
-    seg = np.stack([xy[:-1][same], xy[1:][same]], axis=1)                # (S, 2, 2)
-    swap = (seg[:, 0, 0] > seg[:, 1, 0]) | ((seg[:, 0, 0] == seg[:, 1, 0]) & (seg[:, 0, 1] > seg[:, 1, 1]))
-    seg[swap] = seg[swap][:, ::-1]
-    return unique_rows(seg.reshape(-1, 4))[0].reshape(-1, 2, 2)
 
 
 def _find_rows(table: np.ndarray, rows: np.ndarray) -> np.ndarray:
