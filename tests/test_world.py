@@ -73,6 +73,25 @@ def test_momentum_bookkeeping_within_one_percent():
     assert 0 < v[1] < 10.0                                    # the ball flies on, slower
 
 
+def test_the_shard_given_the_struck_panes_body_id_collides_with_the_impactor():
+    """pybullet reuses a removed body's id: the shard that gets the pane's id must not inherit the impactors'
+    "no pairs with the intact pane" rule (the ball passed through that one shard)."""
+    import pybullet
+
+    world = make_world(scene_dict(**{"world.gravity": [0, 0, 0]}))
+    c = run_until_contact(world)
+    pane_body = world.panes[0].body
+    world.swap(c, shards_for(c))
+    bodies = [b for s in world.shard_sets for b in s.bodies]
+    assert pane_body in bodies                                # the id is reused, the case this test is about
+    ball = world.impactors[0].body
+    position, _ = pybullet.getBasePositionAndOrientation(ball, physicsClientId=world.client)
+    for body in (pane_body, next(b for b in bodies if b != pane_body)):
+        pybullet.resetBasePositionAndOrientation(body, position, [0, 0, 0, 1], physicsClientId=world.client)
+        pybullet.performCollisionDetection(physicsClientId=world.client)
+        assert pybullet.getContactPoints(ball, body, physicsClientId=world.client), body
+
+
 def test_zero_falloff_moves_only_touched_shards():
     world = make_world(scene_dict(**{"world.gravity": [0, 0, 0]}))
     c = run_until_contact(world)
@@ -102,7 +121,8 @@ def test_shards_come_to_rest_on_the_floor_and_sleep():
     while world.time < 4.0:
         world.step()
     assert world.lowest_shard_point() >= -1e-3               # nothing sinks more than 1 mm into the floor
-    assert world.shard_centres()[:, 2].max() < 0.1            # all fell
+    # all fell from the pane (its bottom edge was 0.7 m up); a shard may stand on its edge with another on it
+    assert world.shard_centres()[:, 2].max() < 0.3
     speeds = np.linalg.norm(world.shard_velocities(), axis=1)
     assert np.count_nonzero(speeds == 0.0) >= 0.8 * len(speeds)  # at rest: resting shards are static
 

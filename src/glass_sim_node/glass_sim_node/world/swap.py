@@ -44,6 +44,10 @@ class Swap:
         heights = (pane.rotation @ shards.centroid.T)[2] + pane.spec.pose.position[2] - self.scene.world.ground_height
         pane_energy = g * float(shards.mass @ heights)                  # J: the pane's height
         available = self.energy() + pane_energy
+        # pybullet gives a removed body's id to the next body built: the impactors' "no pairs with this intact
+        # pane" rule must go with the pane, or the first shard built would be passed through by every impactor
+        for other in self.impactors:
+            p.setCollisionFilterPair(other.body, pane.body, -1, -1, 1, physicsClientId=c)
         p.removeBody(pane.body, physicsClientId=c)
         pane.body, pane.intact = None, False
         material = self._material(pane.spec)
