@@ -96,7 +96,7 @@ def test_comminution_zone_chips_and_the_pieces_outside_share_their_rim_vertices(
     faces = shapely.get_parts(shapely.polygonize(shapely.get_parts(
         shapely.union_all(np.array(spokes + [pane.exterior], dtype=object)))))
     faces = faces[shapely.within(shapely.point_on_surface(faces), pane)]
-    out, radius = comminute(pane, faces, np.zeros(2), 2.5, 0.01, 1e-8, np.random.default_rng(1))
+    out, radius = comminute(pane, faces, np.zeros(2), 2.5, 0.01, 1e-8, np.random.default_rng(1), rim_shared=True)
     assert radius > 0.02 and len(out) > 3 * len(faces)
     assert abs(float(shapely.area(out).sum()) - 1.0) < 1e-12
     # every corner once per ring (a corner inserted twice would be a zero-length wall)

@@ -96,10 +96,12 @@ def seeds(impact: np.ndarray, radius: float, fragment: float, rng: np.random.Gen
 
 
 def comminute(polygon: shapely.Polygon, faces: np.ndarray, impact: np.ndarray, share: float, fragment: float,
-              min_area: float, rng: np.random.Generator) -> tuple[np.ndarray, float]:
+              min_area: float, rng: np.random.Generator, rim_shared: bool = False) -> tuple[np.ndarray, float]:
     """The pane's faces with the zone round the impact fallen into chips: (faces, zone radius m).
 
-    ``faces`` (shapely Polygons) tile ``polygon``; so do the faces returned.
+    ``faces`` (shapely Polygons) tile ``polygon``; so do the faces returned. ``rim_shared``: the chips and the
+    pieces outside carry each other's corners on the zone's rim (:func:`share_rim`; the curved overlay needs
+    it, flat panes keep their faces as they were).
     """
     from .dicing import polygon_parts, tessellate       # dicing builds on shards, which builds on this
 
@@ -140,8 +142,9 @@ def comminute(polygon: shapely.Polygon, faces: np.ndarray, impact: np.ndarray, s
         xy, ring_of, ring_shard, _, _ = tessellate(part, inside, min_area, rim if whole else None)
         chips.append(_polygons(xy, ring_of, ring_shard))
     chips = np.concatenate(chips) if chips else np.zeros(0, object)
-    outside, chips = share_rim(disc.exterior, impact, radius * math.cos(math.pi / (4 * segments)), outside, chips,
-                               RIM_SNAP * radius)
+    if rim_shared:
+        outside, chips = share_rim(disc.exterior, impact, radius * math.cos(math.pi / (4 * segments)), outside,
+                                   chips, RIM_SNAP * radius)
     return np.concatenate([faces[~cut], outside, chips]), radius
 
 

@@ -68,7 +68,7 @@ def _crushed(layout: Chart, faces: np.ndarray, walked: CrackPattern, linear: flo
     if not walked.crush_share > 0.0:
         return faces, 0.0
     faces, radius = comminute(layout.polygon, faces, layout.uv[layout.source], walked.crush_share,
-                              walked.crush_fragment * linear, min_area, crush_stream(walked.seed))
+                              walked.crush_fragment * linear, min_area, crush_stream(walked.seed), rim_shared=True)
     return faces, radius / linear
 
 
