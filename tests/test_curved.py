@@ -3,6 +3,7 @@ with manifold3d), geodesic crack spacing."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import manifold3d
@@ -320,10 +321,22 @@ def solid_contact(name: str, vertices: np.ndarray, triangles: np.ndarray, seed: 
 
 @pytest.fixture(scope="module")
 def cut_results():
-    """The issue's four shapes given as closed thin solids: the shards are cut from them with manifold3d."""
+    """The issue's four shapes given as closed thin solids: shards cut from them with manifold3d where the
+    solid is not exactly its mid-surface's offset (:mod:`.shell`), its prisms where it is."""
     out = {}
     for name in SHAPES:
         contact = solid_contact(name, *thin_solid_of(name))
+        out[name] = (contact.pane.solid, run(contact, FEW))
+    return out
+
+
+@pytest.fixture(scope="module")
+def manifold_results():
+    """The same solids with their offset region forgotten: every shard is cut with manifold3d."""
+    out = {}
+    for name in SHAPES:
+        contact = solid_contact(name, *thin_solid_of(name))
+        contact.pane.solid = dataclasses.replace(contact.pane.solid, offset=None)
         out[name] = (contact.pane.solid, run(contact, FEW))
     return out
 
@@ -359,11 +372,12 @@ def points_in_solid(solid, thickness: float, rng: np.random.Generator, k: int) -
     return points[np.abs(winding(points, v, solid.triangles) - 1.0) < 1e-6]   # (drop those out through the rim)
 
 
+@pytest.mark.parametrize("fixture", ["cut_results", "manifold_results"])
 @pytest.mark.parametrize("name", list(SHAPES))
-def test_cut_shards_are_closed_manifolds_that_fill_the_solid(cut_results, name):
+def test_cut_shards_are_closed_manifolds_that_fill_the_solid(request, fixture, name):
     """Shards cut from a closed solid: closed oriented 2-manifolds, volumes sum to the solid's, kinds marked."""
     import trimesh
-    solid, result = cut_results[name]
+    solid, result = request.getfixturevalue(fixture)[name]
     shards = result.shards
     assert len(shards) > 6
     assert result.layout.solid_volume == solid.volume
@@ -398,10 +412,11 @@ def test_cut_shards_are_closed_manifolds_that_fill_the_solid(cut_results, name):
     assert area[shards.face_kinds == FaceKind.CRACK].sum() > 0
 
 
+@pytest.mark.parametrize("fixture", ["cut_results", "manifold_results"])
 @pytest.mark.parametrize("name", ["side_window", "bottle", "lamp_globe"])
-def test_cut_shards_do_not_overlap(cut_results, name):
+def test_cut_shards_do_not_overlap(request, fixture, name):
     """Points sampled through the solid lie each inside exactly one shard (winding number 1 there, 0 elsewhere)."""
-    solid, result = cut_results[name]
+    solid, result = request.getfixturevalue(fixture)[name]
     points = points_in_solid(solid, SHAPES[name][1], np.random.default_rng(3), 160)
     assert len(points) > 100
     w = winding_per_shard(points, result.shards)
@@ -435,7 +450,7 @@ def test_the_cut_of_a_surface_pane_is_its_prisms(results, name, sliver):
         prisms = run(shape_contact(name), FEW).shards
     finally:
         curved.cut_shards = real
-    points, normals, h, cap, owner, n, rim_edge, density, _solid = captured["args"]
+    points, normals, h, cap, owner, n, rim_edge, density, _solid, _exact = captured["args"]
     solid = offset_solid(chart.surface.vertices, chart.normals, chart.surface.triangles, h)
     shards = cut(solid, points, normals, h, cap, owner, n, rim_edge, density)
     assert len(shards) == len(prisms)
@@ -446,6 +461,77 @@ def test_the_cut_of_a_surface_pane_is_its_prisms(results, name, sliver):
                                                       tri_verts=np.ascontiguousarray(t, np.uint64)))
                 for v, t in (shards.mesh(i), prisms.mesh(i)))
         assert (a - b).volume() + (b - a).volume() < sliver * prisms.volume[i], f"shard {i}"
+
+
+def test_a_solid_grown_from_a_surface_gives_it_back_with_its_offset_region():
+    """A solid made as a surface with a thickness: its mid-surface, normals and thickness come back to rounding,
+    and it is the exact offset over every triangle (over none with one inner vertex moved, or as float32)."""
+    from glass_sim_node.mesh_pane import solid, vertex_normals
+    surface = bottle(edge=0.01)
+    v, t = solid(surface.vertices, surface.triangles, 0.003)
+    mid, h, grown = thin_solid(v, t, "bottle")
+    assert h == pytest.approx(0.003, rel=1e-12)
+    order = np.lexsort(surface.vertices.T)
+    back = np.lexsort(mid.vertices.T)
+    assert np.allclose(mid.vertices[back], surface.vertices[order], rtol=0, atol=1e-15)
+    assert np.allclose(mid.normals()[back], vertex_normals(surface.vertices, surface.triangles)[order], atol=1e-12)
+    assert len(grown.offset.triangles) == len(mid.triangles)
+    assert grown.offset.exact(mid.vertices, mid.normals(), mid.triangles, h).all()
+    assert not grown.offset.exact(mid.vertices, mid.normals(), mid.triangles, 0.004).any()
+    moved = v.copy()
+    moved[5] += 1e-6 * (moved[5] - moved[5 + len(surface.vertices)])   # an inner vertex, one micrometre out
+    mid2, _h, partly = thin_solid(moved, t, "bottle")
+    ring = np.isin(mid2.triangles, np.nonzero(np.all(mid2.vertices == mid.vertices, axis=1) == 0)[0]).any(axis=1)
+    assert 0 < ring.sum() < 10
+    assert np.array_equal(partly.offset.exact(mid2.vertices, mid2.normals(), mid2.triangles, _h), ~ring)
+    rounded = thin_solid(v.astype(np.float32).astype(float), t, "bottle")[2]
+    assert rounded.offset is None or len(rounded.offset.triangles) < len(mid.triangles) // 10
+
+
+@pytest.mark.parametrize("name", list(SHAPES))
+def test_the_prisms_used_for_a_solid_are_its_manifold3d_cut(name):
+    """Where a given solid is exactly its mid-surface's offset, its shards are prisms: shard by shard what
+    manifold3d cuts from it (equal volumes and centroids, an empty difference either way). The impact lies
+    inside a mesh triangle (a vertex inserted there keeps the triangle's faces); the windshield's twisted
+    rim walls and the globe's are cut."""
+    from glass_fracture_node.core import curved
+    from glass_fracture_node.core.cut import cut
+    _make, _h, material, xy, point = SHAPES[name]
+    mid, h, solid = thin_solid(*thin_solid_of(name), name)
+    p, n = on_surface(mid, xy, point)
+    k = int(np.argmin(np.linalg.norm(mid.vertices - p, axis=1)))
+    tri = mid.triangles[np.nonzero(np.any(mid.triangles == k, axis=1))[0][0]]
+    w = np.array([0.5, 0.3, 0.2])
+    p, n = w @ mid.vertices[tri], w @ mid.normals()[tri]
+    contact = CurvedContact(CurvedPane(mid, h, LIBRARY.get_preset(material), id=name, solid=solid),
+                            p + 0.5 * h * n / np.linalg.norm(n), -8.0 * n, impactor_mass=0.2, impactor_radius=0.02,
+                            seed=5)
+    captured = {}
+    real = curved.cut_shards
+
+    def spy(*args):
+        captured["args"] = args
+        return real(*args)
+
+    curved.cut_shards = spy
+    try:
+        shards = run(contact, FEW).shards
+    finally:
+        curved.cut_shards = real
+    points, normals, h, cap, owner, count, rim_edge, density, solid, exact = captured["args"]
+    prism = np.ones(count, bool)
+    prism[owner[~exact]] = False
+    assert prism.sum() >= count // 2
+    assert prism.all() == (name in ("side_window", "bottle"))
+    cut_all = cut(solid, points, normals, h, cap, owner, count, rim_edge, density)
+    assert len(cut_all) == len(shards)
+    assert np.allclose(shards.volume, cut_all.volume, rtol=1e-9, atol=0)
+    assert np.allclose(shards.centroid, cut_all.centroid, rtol=0, atol=1e-9)
+    for i in range(len(shards)):
+        a, b = (manifold3d.Manifold(manifold3d.Mesh64(vert_properties=np.ascontiguousarray(v, np.float64),
+                                                      tri_verts=np.ascontiguousarray(t, np.uint64)))
+                for v, t in (shards.mesh(i), cut_all.mesh(i)))
+        assert (a - b).volume() + (b - a).volume() < 1e-9 * shards.volume[i], f"shard {i}"
 
 
 def test_an_impact_beside_a_mesh_edge_keeps_the_normal_field_smooth():
@@ -465,9 +551,10 @@ def test_an_impact_beside_a_mesh_edge_keeps_the_normal_field_smooth():
     p, n = w @ mid.vertices[tri], w @ normals[tri]
     n /= np.linalg.norm(n)
     inserted, source, _offset = insert_point(mid, p)
-    assert np.allclose(inserted.normals()[source], n, atol=1e-9)
+    assert np.allclose(inserted.normals()[source], w @ normals[tri], atol=1e-12)      # the blend, as lifted
     assert np.allclose(inserted.normals()[:len(normals)], normals)
     side = rng.choice([-1.0, 1.0])
+    solid = dataclasses.replace(solid, offset=None)                 # every shard cut with manifold3d
     contact = CurvedContact(CurvedPane(mid, h, LIBRARY.get_preset("annealed_soda_lime"), solid=solid),
                             p + side * 0.5 * h * n, -side * rng.uniform(3, 20) * n, 0.2, 0.02,
                             seed=int(rng.integers(1, 1000)))

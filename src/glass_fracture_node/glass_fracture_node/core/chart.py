@@ -114,7 +114,9 @@ def insert_point(surface: Surface, point: np.ndarray) -> tuple[Surface, int, flo
         return surface, int(t[k, int(np.argmax(bary))]), offset
     vertices = np.vstack([v, q[None, :]])
     s = len(v)
-    field = np.vstack([normals, _unit(bary @ normals[t[k]])[None, :]])    # the new vertex keeps the blend
+    # the new vertex keeps the normals' blend there, not renormalised: the glass's faces p +- h/2 n over the split
+    # triangles are then the triangle's own (affine, as Chart.lift makes them), with no kink at the impact
+    field = np.vstack([normals, (bary @ normals[t[k]])[None, :]])
     small = int(np.argmin(bary))
     if bary[small] < tol:                                   # on the edge opposite corner `small`
         a, b = t[k, (small + 1) % 3], t[k, (small + 2) % 3]
@@ -135,10 +137,6 @@ def insert_point(surface: Surface, point: np.ndarray) -> tuple[Surface, int, flo
     keep[k] = False
     new = np.concatenate([t[keep], np.array([[a, b, s], [b, c, s], [c, a, s]])])
     return Surface(vertices, new, field), s, offset
-
-
-def _unit(v: np.ndarray) -> np.ndarray:
-    return v / np.linalg.norm(v)
 
 
 def chart(surface: Surface, source: int) -> Chart:

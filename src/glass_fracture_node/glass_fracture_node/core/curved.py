@@ -324,16 +324,18 @@ def shards_on_surface(layout: Chart, faces: np.ndarray, thickness: float, densit
     local[flip] = local[flip][:, ::-1]
     cap = gid[local]
     owner = piece_face[tri_piece]
+    cap_tri = piece_tri[tri_piece]                      # the mesh triangle each cap triangle lies in
     n_faces = len(faces)
     # -- the surface beyond the chart: one shard per connected piece, sewn along the chart's edge
     n_chart_vertices = len(uniq)
     rim_xy = _rim_lines(layout)
     g_points, g_normals, extra_shards, rim_beyond = points, normals, 0, None
     if not layout.inside.all():
-        cap_out, owner_out, g_points, g_normals, extra_shards, rim_beyond = _beyond(layout, uniq, points, normals,
-                                                                                   n_faces)
+        cap_out, owner_out, g_points, g_normals, extra_shards, rim_beyond, tri_out = _beyond(layout, uniq, points,
+                                                                                            normals, n_faces)
         cap = np.concatenate([cap, cap_out])
         owner = np.concatenate([owner, owner_out])
+        cap_tri = np.concatenate([cap_tri, tri_out])
     tol = _tol(layout)
 
     def rim_edge(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -350,7 +352,12 @@ def shards_on_surface(layout: Chart, faces: np.ndarray, thickness: float, densit
             out[other] = rim_beyond(a[other], b[other])
         return out
 
-    return cut_shards(g_points, g_normals, thickness, cap, owner, n_faces + extra_shards, rim_edge, density, solid)
+    exact = None                                        # cap triangles where the solid is exactly the prism
+    if solid is not None and solid.offset is not None:
+        surface = layout.surface
+        exact = solid.offset.exact(surface.vertices, layout.normals, surface.triangles, thickness)[cap_tri]
+    return cut_shards(g_points, g_normals, thickness, cap, owner, n_faces + extra_shards, rim_edge, density, solid,
+                      exact)
 
 
 def _cap_triangles(xy: np.ndarray, ring_counts: np.ndarray, ring_end: np.ndarray, piece_ring_bounds: np.ndarray):
@@ -429,7 +436,8 @@ def _rim_lines(layout: Chart):
 def _beyond(layout: Chart, uniq: np.ndarray, points: np.ndarray, normals: np.ndarray, first_shard: int):
     """Cap triangles of the surface outside the chart, one shard per connected piece.
 
-    Returns (cap, owner, all points, all normals, number of new shards, rim test of an edge (a, b) beyond).
+    Returns (cap, owner, all points, all normals, number of new shards, rim test of an edge (a, b) beyond,
+    mesh triangle of each cap triangle).
     Mesh vertices on the chart's edge keep their chart ids; points the chart's faces put on a chart-edge
     mesh edge are inserted into the outside triangle there, so both sides share the same vertices.
     """
@@ -460,7 +468,7 @@ def _beyond(layout: Chart, uniq: np.ndarray, points: np.ndarray, normals: np.nda
         remaining &= ~comp
         n_new += 1
     chart_xy_tree = shapely.STRtree(shapely.points(uniq))
-    caps, owners = [], []
+    caps, owners, cap_tris = [], [], []
     tol = _tol(layout)
     for f in out_ids:
         corner = tris[f]
@@ -491,6 +499,7 @@ def _beyond(layout: Chart, uniq: np.ndarray, points: np.ndarray, normals: np.nda
             local = mapbox_earcut.triangulate_float64(plane, np.array([len(ring)], np.uint32)).astype(np.int64)
             caps.append(_ccw(plane, local.reshape(-1, 3), ring[local].reshape(-1, 3)))
         owners.append(np.full(len(caps[-1]), owner_of_tri[f]))
+        cap_tris.append(np.full(len(caps[-1]), f))
     # the mesh rim beyond the chart: edges between two outside-or-chart-edge vertices on a rim mesh edge
     rim = surface.boundary_edges()
     rim_g = np.sort(gid_of[rim], axis=1)
@@ -501,7 +510,8 @@ def _beyond(layout: Chart, uniq: np.ndarray, points: np.ndarray, normals: np.nda
         lo, hi = np.minimum(a, b), np.maximum(a, b)
         return np.isin(lo * n_all + hi, rim_keys)
 
-    return np.concatenate(caps), np.concatenate(owners), all_points, all_normals, n_new, rim_test
+    return (np.concatenate(caps), np.concatenate(owners), all_points, all_normals, n_new, rim_test,
+            np.concatenate(cap_tris))
 
 
 def _interior_edges(layout: Chart) -> np.ndarray:

@@ -145,21 +145,30 @@ def cut(solid: PaneSolid, points: np.ndarray, normals: np.ndarray, thickness: fl
     tool's walls carry (``kind + 4 (shard + 1)``). A shard whose pieces cannot be told apart so (none seen
     in the tests' sweeps but a vertex shared by two tools of a batch) is cut alone.
     """
+    return pack(*_cut_pieces(solid, points, normals, thickness, cap, owner, n_shards, rim_edge), density)
+
+
+def _cut_pieces(solid: PaneSolid, points: np.ndarray, normals: np.ndarray, thickness: float, cap: np.ndarray,
+                owner: np.ndarray, n_shards: int, rim_edge) -> tuple[list, list, list, list]:
+    """The boolean results of :func:`cut`, as :func:`pack` takes them (shards without caps are left out)."""
     body = solid.manifold()
     vertices, triangles, face_id, tri_owner, vertex_owner, pairs = tools(points, normals, thickness, cap, owner,
                                                                          n_shards, rim_edge)
     colour = _colours(n_shards, pairs)
+    colour[np.bincount(tri_owner, minlength=n_shards) == 0] = -1       # no tool: nothing to cut
     tagged = face_id + 4 * (tri_owner + 1)
     got_v, got_t, got_k, got_s = [], [], [], []
     redo = []
     for c in range(int(colour.max()) + 1 if n_shards else 0):
+        members = np.nonzero(colour == c)[0]
+        if len(members) == 0:
+            continue
         tris = np.nonzero(colour[tri_owner] == c)[0]
         verts = np.nonzero(colour[vertex_owner] == c)[0]
         remap = np.full(len(vertices), -1, np.int64)
         remap[verts] = np.arange(len(verts))
         tool = manifold_of(vertices[verts], remap[triangles[tris]], tagged[tris],
                            f"internal: the cutting tools of batch {c}")
-        members = np.nonzero(colour == c)[0]
         v, t, k, shard, lost = _by_shard((body ^ tool).to_mesh64(), int(members[0]) if len(members) == 1 else None)
         if lost is None:                                    # a piece with no tool's wall: cut each one alone
             redo += members.tolist()
@@ -179,7 +188,7 @@ def cut(solid: PaneSolid, points: np.ndarray, normals: np.ndarray, thickness: fl
         got_t.append(t)
         got_k.append(k)
         got_s.append(shard)
-    return pack(got_v, got_t, got_k, got_s, density)
+    return got_v, got_t, got_k, got_s
 
 
 def _colours(n: int, pairs: np.ndarray) -> np.ndarray:
@@ -276,12 +285,53 @@ def pack(meshes_v: list, meshes_t: list, meshes_k: list, meshes_s: list, density
 
 
 def shards(points: np.ndarray, normals: np.ndarray, thickness: float, cap: np.ndarray, owner: np.ndarray,
-           n_shards: int, rim_edge, density: float, solid: PaneSolid | None = None) -> Shards:
+           n_shards: int, rim_edge, density: float, solid: PaneSolid | None = None,
+           exact: np.ndarray | None = None) -> Shards:
     """The shards of the cells: cut from ``solid`` with manifold3d, or without one the prisms of :func:`.solid.build`.
 
     A pane given as a surface with a thickness has for solid exactly the union of those prisms (the cut of
     :func:`.solid.offset_solid` gives them back, proven by the tests), so it takes the prisms' faster path.
+    So does every shard of a given solid all of whose cap triangles are ``exact`` (C,) bool: over them the
+    solid is exactly the prism (:mod:`.shell`); the others are cut.
     """
     if solid is None:
         return build(points, normals, thickness, cap, owner, n_shards, rim_edge, density, orient=False)
-    return cut(solid, points, normals, thickness, cap, owner, n_shards, rim_edge, density)
+    cap, owner = np.asarray(cap, np.int64), np.asarray(owner, np.int64)
+    prism = np.zeros(n_shards, bool)
+    if exact is not None:
+        prism[owner] = True
+        prism[owner[~np.asarray(exact, bool)]] = False
+    on = prism[owner]
+    if on.all():
+        return build(points, normals, thickness, cap, owner, n_shards, rim_edge, density, orient=False)
+    if not on.any():
+        return cut(solid, points, normals, thickness, cap, owner, n_shards, rim_edge, density)
+    rim = _outline_rim(cap, owner, len(points), rim_edge)
+    got = [[p] for p in _pieces_of(build(points, normals, thickness, cap[on], owner[on], n_shards, rim, density,
+                                         orient=False))]
+    for mine, theirs in zip(got, _cut_pieces(solid, points, normals, thickness, cap[~on], owner[~on], n_shards, rim)):
+        mine += theirs
+    return pack(*got, density)
+
+
+def _outline_rim(cap: np.ndarray, owner: np.ndarray, n_points: int, rim_edge):
+    """``rim_edge`` settled once on every shard's outline, as a test of directed edges (a, b) of any subset.
+
+    (A ``rim_edge`` may tell a crack from the rim by its being walked both ways among the edges it is given.)
+    """
+    edges, _owner = boundary_edges(cap, owner, n_points)
+    g = np.int64(n_points)
+    rim_keys = np.unique((edges[:, 0] * g + edges[:, 1])[rim_edge(edges[:, 0], edges[:, 1])])
+
+    def rim(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return np.isin(np.asarray(a, np.int64) * g + b, rim_keys)
+
+    return rim
+
+
+def _pieces_of(part: Shards) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Shards as :func:`pack` takes a boolean's result: (vertices, triangles (global), kinds, shard of each)."""
+    counts = np.diff(np.r_[part.triangle_offsets.astype(np.int64), len(part.triangles)])
+    tri_owner = np.repeat(np.arange(len(counts)), counts)
+    triangles = part.triangles.astype(np.int64) + part.vertex_offsets.astype(np.int64)[tri_owner][:, None]
+    return part.vertices, triangles, part.face_kinds.astype(np.int64), tri_owner

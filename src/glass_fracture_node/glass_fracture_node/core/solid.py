@@ -127,7 +127,7 @@ def build(points: np.ndarray, normals: np.ndarray, thickness: float, cap: np.nda
     a, b = edges[:, 0], edges[:, 1]
     la, lb = local(e_owner, a), local(e_owner, b)
     up = counts[e_owner]
-    low_first = a < b
+    low_first = source[a] < source[b]            # the diagonal a neighbour without a pinch copy takes too
     w1 = np.where(low_first[:, None], np.stack([la, lb, lb + up], 1), np.stack([la, lb, la + up], 1))
     w2 = np.where(low_first[:, None], np.stack([la, lb + up, la + up], 1), np.stack([lb, lb + up, la + up], 1))
     wall_kind = np.where(rim_edge(source[a], source[b]), EDGE, CRACK).astype(np.uint8)

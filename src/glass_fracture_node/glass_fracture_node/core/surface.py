@@ -14,6 +14,7 @@ from glass_fracture_api import shapes
 from glass_fracture_api.enums import FaceKind
 
 from .errors import FractureError
+from .shell import Offset, pair_faces
 
 #: Refuse meshes larger than this (memory and time guard).
 MAX_MESH_VERTICES = 200_000
@@ -26,6 +27,7 @@ class PaneSolid:
     vertices: np.ndarray
     triangles: np.ndarray
     kinds: np.ndarray
+    offset: Offset | None = None    # where it is exactly its mid-surface's offset (:mod:`.shell`)
 
     def manifold(self):
         """The solid as a manifold3d.Manifold whose face IDs are the triangles' kinds."""
@@ -44,7 +46,8 @@ class Surface:
     """A mid-surface mesh: vertices (V, 3) m and triangles (T, 3) vertex indices.
 
     ``normal_field`` (V, 3), if given, are its unit vertex normals (a vertex inserted into a triangle keeps
-    the normal blended there, so that the normal field, and the glass's faces, do not kink at it).
+    the normals' blend there, not renormalised, so that the normal field, and the glass's faces, do not kink
+    at it).
     """
 
     vertices: np.ndarray
@@ -154,8 +157,11 @@ def thin_solid(vertices: np.ndarray, triangles: np.ndarray, label: str = "pane")
     inner faces, and the thickness is the median distance from the outer one's vertices to the inner.
     A part narrower than :data:`RIM_WIDTH` thicknesses (twice its area over its perimeter) is rim; the
     others join the face they touch (a bottle's base across its sharp corner). The mid-surface is the
-    outer face moved half the thickness inwards along its vertex normals. The crack pattern is laid out
-    on it; the shards are cut from the given solid itself (:mod:`.cut`), faces SURFACE, rim EDGE.
+    outer face moved half the thickness inwards along its vertex normals, or, where the faces pair vertex to
+    vertex (a surface grown by a thickness), the pairs' midpoints with the pair directions as normals and the
+    pairs' median distance as thickness (:mod:`.shell`: the solid is then exactly the mid-surface's offset
+    there). The crack pattern is laid out on it; the shards are cut from the given solid itself (:mod:`.cut`),
+    faces SURFACE, rim EDGE.
     """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
@@ -216,8 +222,12 @@ def thin_solid(vertices: np.ndarray, triangles: np.ndarray, label: str = "pane")
     remap[used] = np.arange(len(used))
     face = Surface(v[used], remap[outer_tris])
     kinds = np.where(on_face, FaceKind.SURFACE, FaceKind.EDGE).astype(np.uint8)
-    return (Surface(face.vertices - 0.5 * thickness * face.normals(), face.triangles), thickness,
-            PaneSolid(v, t, kinds))
+    paired = pair_faces(v, t, kinds, outer, on_face & ~outer, used, face.triangles, face.normals(), thickness)
+    if paired is None:
+        return (Surface(face.vertices - 0.5 * thickness * face.normals(), face.triangles), thickness,
+                PaneSolid(v, t, kinds))
+    mid, normals, thickness, offset = paired
+    return Surface(mid, face.triangles, normals), thickness, PaneSolid(v, t, kinds, offset)
 
 
 def _distance(outer_corners: np.ndarray, inner_tris_corners: np.ndarray) -> float:

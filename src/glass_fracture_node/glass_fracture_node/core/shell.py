@@ -1,0 +1,134 @@
+"""Where a closed thin solid is exactly its mid-surface grown by half the thickness each way. SI units (m).
+
+A thin solid made as a surface with a thickness (every vertex of its outer face has a partner on the inner
+face, one thickness ``h`` away, and the inner face's triangles are the outer's, reversed) has an exact
+mid-surface: the midpoints of the pairs, with the unit pair direction as normal field. Over a mid-surface
+triangle whose outer and inner triangles are both in the solid, at ``h`` to :data:`EXACT` of a thickness,
+the glass is exactly ``P + t N`` for ``|t| <= h/2`` with P and N blended in the triangle: the curved prism
+of :mod:`.solid`. Along the rim it is so only where the solid's rim wall over the edge is one flat quad
+(two triangles through the four paired vertices): a prism's rim wall then lies in its plane.
+
+The cut (:mod:`.cut`) uses the prisms there and cuts only the other shards with manifold3d: the prisms are
+what manifold3d cuts from such a solid (tests prove it), found without its booleans.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from glass_fracture_api.enums import FaceKind
+
+#: Pairs whose distance differs from the thickness by more than this share of it are not exact.
+EXACT = 1e-9
+
+
+@dataclasses.dataclass
+class Offset:
+    """The part of a solid that is its mid-surface's offset: mid-surface vertices (V, 3) m and unit normals
+    (V, 3) that make it, the thickness (m), and its mid-surface triangles (K, 3), each triple sorted."""
+
+    vertices: np.ndarray
+    normals: np.ndarray
+    thickness: float
+    triangles: np.ndarray
+
+    def exact(self, vertices: np.ndarray, normals: np.ndarray, triangles: np.ndarray, thickness: float) -> np.ndarray:
+        """(T,) bool: the triangles of a mid-surface (whose first vertices are this one's) over which the solid
+        is exactly the prism of ``thickness``; all False if the surface, its normals or the thickness differ."""
+        n = len(self.vertices)
+        out = np.zeros(len(triangles), bool)
+        if (thickness != self.thickness or len(vertices) < n or not np.array_equal(vertices[:n], self.vertices)
+                or not np.array_equal(normals[:n], self.normals) or len(self.triangles) == 0):
+            return out
+        t = np.sort(np.asarray(triangles, np.int64), axis=1)
+        known = np.all(t < n, axis=1)
+        keys = _keys(self.triangles, n)
+        out[known] = np.isin(_keys(t[known], n), keys)
+        # a triangle with a vertex inserted since (the impact): exact if it lies in an exact triangle of the
+        # others' whose point and normal blends the new vertex is
+        for f in np.nonzero(~known & (np.sum(t >= n, axis=1) == 1))[0].tolist():
+            s = int(t[f, 2])
+            ring = np.unique(t[np.any(t == s, axis=1)])
+            ring = ring[ring < n]
+            for z in ring[~np.isin(ring, t[f])].tolist():
+                parent = np.sort(np.r_[t[f, :2], z])
+                if not np.isin(_keys(parent[None], n), keys)[0]:
+                    continue
+                w = _blend(vertices[parent], vertices[s])
+                if (w.min() >= -EXACT and np.linalg.norm(w @ vertices[parent] - vertices[s]) <= EXACT * thickness
+                        and np.linalg.norm(w @ normals[parent] - normals[s]) <= EXACT):
+                    out[f] = True
+                    break
+        return out
+
+
+def _blend(corners: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """Barycentric weights (3,) of the point of a triangle (3, 3) nearest ``point``'s projection on its plane."""
+    a, b, c = corners
+    m = np.stack([b - a, c - a], axis=1)
+    (l1, l2), *_ = np.linalg.lstsq(m, point - a, rcond=None)
+    return np.array([1.0 - l1 - l2, l1, l2])
+
+
+def _keys(triples: np.ndarray, n: int) -> np.ndarray:
+    return (triples[:, 0] * n + triples[:, 1]) * n + triples[:, 2]
+
+
+def pair_faces(v: np.ndarray, t: np.ndarray, kinds: np.ndarray, outer: np.ndarray, inner: np.ndarray,
+               used: np.ndarray, face_t: np.ndarray, face_n: np.ndarray, thickness: float):
+    """The mid-surface of a thin solid whose faces pair vertex to vertex, and where it is exact (module doc).
+
+    ``v``, ``t``, ``kinds``: the solid; ``outer`` / ``inner`` (T,) masks of its two faces' triangles;
+    ``used`` the solid's vertex id of each outer-face vertex, ``face_t`` the outer face's triangles in those
+    ids, ``face_n`` its unit vertex normals, ``thickness`` the measured one. Returns (mid vertices, normals,
+    thickness, :class:`Offset`), or None if under half the outer face's vertices pair (then the caller keeps
+    its own mid-surface). Unpaired vertices lie half the thickness in from the outer face, along its normals.
+    """
+    o = v[used]
+    if not inner.any():
+        return None
+    inner_ids = np.unique(t[inner])
+    _d, near = cKDTree(v[inner_ids]).query(o - thickness * face_n)
+    partner = inner_ids[near]                                       # solid id of each outer vertex's partner
+    n_solid = np.int64(len(v))
+    inner_keys = _keys(np.sort(t[inner], axis=1), n_solid)
+    paired_tri = np.isin(_keys(np.sort(partner[face_t], axis=1), n_solid), inner_keys)
+    paired = np.zeros(len(o), bool)
+    paired[face_t[paired_tri].ravel()] = True
+    if paired.mean() < 0.5:
+        return None
+    gap = o - v[partner]
+    d = np.linalg.norm(gap, axis=1)
+    h = float(np.median(d[paired]))
+    if not 0.0 < h <= 1.0:
+        return None
+    normals = face_n.copy()
+    normals[paired] = gap[paired] / d[paired, None]
+    mid = o - 0.5 * h * face_n
+    mid[paired] = 0.5 * (o[paired] + v[partner[paired]])
+    exact_v = paired & (np.abs(d - h) <= EXACT * h)
+    exact = paired_tri & np.all(exact_v[face_t], axis=1)
+    # rim edges: the solid's rim wall over them must be one flat quad through the four paired vertices
+    e = np.concatenate([face_t[:, [0, 1]], face_t[:, [1, 2]], face_t[:, [2, 0]]])
+    e_tri = np.tile(np.arange(len(face_t)), 3)
+    m = np.int64(len(o))
+    fwd, back = e[:, 0] * m + e[:, 1], e[:, 1] * m + e[:, 0]
+    rim = ~np.isin(fwd, back)
+    if rim.any():
+        a, b = e[rim, 0], e[rim, 1]
+        oa, ob, ia, ib = used[a], used[b], partner[a], partner[b]
+        wall_keys = _keys(np.sort(t[kinds == FaceKind.EDGE], axis=1), n_solid)
+
+        def has(*corners):
+            return np.isin(_keys(np.sort(np.stack(corners, axis=1), axis=1), n_solid), wall_keys)
+
+        covered = (has(oa, ob, ib) & has(oa, ib, ia)) | (has(oa, ob, ia) & has(ob, ib, ia))
+        p0, p1, p2, p3 = v[ia], v[ib], v[ob], v[oa]
+        normal = np.cross(p1 - p0, p3 - p0)
+        off = np.abs(np.einsum("ij,ij->i", p2 - p0, normal)) / np.maximum(np.linalg.norm(normal, axis=1), 1e-300)
+        flat = covered & (off <= EXACT * h) & exact_v[a] & exact_v[b]
+        exact[e_tri[rim][~flat]] = False
+    return mid, normals, h, Offset(mid, normals, h, np.sort(face_t[exact], axis=1))
