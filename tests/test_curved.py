@@ -267,11 +267,15 @@ def test_a_slow_ball_leaves_a_curved_pane_whole():
     assert run(contact, {"radials": 6, "breaking_speed": 0.0}).reason == ""
 
 
-def test_bottle_beyond_the_cut_locus_is_kept(results):
-    """The bottle's far side is past the chart: it stays glass (no volume lost), cracks stop before it."""
+def test_bottle_is_one_chart_cut_open_along_a_seam(results):
+    """The bottle has no flat chart but cut open along a seam far from the impact (its far side, to the
+    base's centre); the shards either side of the seam are sewn there, so no glass is lost or counted twice."""
     result = results["bottle"]
-    assert not result.layout.chart.inside.all()
-    assert math.isclose(float(result.shards.volume.sum()), result.layout.solid_volume, rel_tol=1e-6)
+    chart = result.layout.chart
+    assert chart.inside.all() and chart.seam is not None and len(chart.seam) > 20
+    assert result.layout.polar is not None                       # the cracks were carried past the log map
+    assert math.isclose(float(result.shards.volume.sum()), result.layout.solid_volume, rel_tol=1e-10)
+    assert all(closed_and_oriented(t) for _v, t in shard_meshes(result.shards))
 
 
 def test_mesh_pane_over_the_message_path(tmp_path):

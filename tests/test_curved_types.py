@@ -13,7 +13,7 @@ from glass_fracture_node.api import fracture_contact
 from glass_fracture_node.contacts import contact_msg
 from glass_fracture_node.core import dicing, en12150, laminate, run
 from glass_fracture_node.core.curved import CurvedContact, CurvedPane, pane_volume
-from glass_fracture_node.core.flatten import flatten
+from glass_fracture_node.core.flatten import flatten, whole
 from glass_fracture_node.core.model import Contact, Pane
 from glass_fracture_node.core.surface import Surface, cylinder_section, sphere_globe, windshield
 
@@ -210,9 +210,11 @@ def test_flattening_is_isometric_on_a_cylinder_and_refuses_a_tube_or_a_bottle():
     bottle_surface = bottle(edge=0.01)                         # a disc, but its closed bottom shrinks to 1e-6
     with pytest.raises(FractureError, match="bottle"):
         flatten(bottle_surface, 0)
-    p, n = nearest(bottle_surface, point=(0.035, 0.0, 0.1))
-    with pytest.raises(FractureError, match="one flat chart"):        # a tempered bottle says why it cannot dice
-        run(contact_on(bottle_surface, 0.003, "fully_tempered", p, n), BREAKS)
+    opened = whole(bottle_surface, 0)                          # cut open along a seam it flattens with no fold
+    assert opened.seam is not None and opened.polygon.is_valid
+    assert len(opened.surface.vertices) == len(bottle_surface.vertices) + len(opened.seam) // 2
+    with pytest.raises(FractureError, match="topology of a disc"):
+        whole(Surface(v, t), 0)                                # a tube open at both ends: not cut open (yet)
 
 
 # ---------------------------------------------------------------- laminated: the doubly curved windshield
@@ -438,11 +440,106 @@ def test_globe_radials_run_past_the_log_map_as_long_as_on_a_flat_pane():
     assert radials >= 6 and far >= 1                       # past the log map's chart, on the far hemisphere
 
 
-def test_bottle_cracks_still_stop_at_the_cut_locus_and_say_so():
-    """Not done for a bottle: it has no single flat chart, so its cracks stay in the polar chart (a note says so)."""
+def bottle_contact(material: str) -> CurvedContact:
     from glass_fracture_node.core.surface import bottle
     surface = bottle(edge=0.01)
     p, n = nearest(surface, point=(0.035, 0.0, 0.1))
-    result = run(contact_on(surface, 0.003, "annealed_soda_lime", p, n), BREAKS)
-    assert result.layout.polar is None
-    assert any("cracks stop at the cut locus" in note for note in result.notes)
+    return contact_on(surface, 0.003, material, p, n)
+
+
+def seam_samples(result, rng: np.random.Generator, k: int) -> np.ndarray:
+    """Points through the glass within a few millimetres of the seam its chart was cut open along (m)."""
+    chart = result.layout.chart
+    ends = chart.surface.vertices[chart.seam]
+    pick = rng.integers(len(ends), size=k)
+    s = rng.uniform(0.0, 1.0, (k, 1))
+    mid = ends[pick, 0] + s * (ends[pick, 1] - ends[pick, 0])
+    normals = chart.normals[chart.seam[pick, 0]]
+    side = np.cross(ends[pick, 1] - ends[pick, 0], normals)
+    side /= np.linalg.norm(side, axis=1)[:, None]
+    return mid + rng.uniform(-0.004, 0.004, (k, 1)) * side + rng.uniform(-0.45, 0.45, (k, 1)) * 0.003 * normals
+
+
+def winding_sums(points: np.ndarray, meshes, centroids: np.ndarray) -> np.ndarray:
+    """(P,) sum over the closed meshes (v, t) near the points of their generalised winding numbers."""
+    total = np.zeros(len(points))
+    for (v, t), centroid in zip(meshes, centroids):
+        if np.linalg.norm(centroid - points, axis=1).min() > 0.05:
+            continue
+        a, b, c = (v[t[:, k]][None] - points[:, None] for k in range(3))
+        la, lb, lc = (np.linalg.norm(x, axis=2) for x in (a, b, c))
+        det = np.einsum("pij,pij->pi", a, np.cross(b, c))
+        den = (la * lb * lc + np.einsum("pij,pij->pi", a, b) * lc + np.einsum("pij,pij->pi", b, c) * la
+               + np.einsum("pij,pij->pi", c, a) * lb)
+        total += np.arctan2(det, den).sum(axis=1) / (2 * np.pi)
+    return total
+
+
+def test_bottle_radials_run_past_the_cut_locus_across_the_seam():
+    """A bottle struck on its side: the radials run round to its far side, past the log map's cut locus (they
+    used to stop there, 15 of 20), crossing the seam of its one chart; along the glass each is as long as the
+    flat walk, unless it meets the mouth's rim."""
+    result = run(bottle_contact("annealed_soda_lime"), BREAKS)
+    layout = result.layout
+    assert layout.polar is not None and layout.chart.seam is not None
+    assert not any("cut locus" in note for note in result.notes)
+    assert math.isclose(float(result.shards.volume.sum()), layout.solid_volume, rel_tol=1e-10)
+    assert all_closed(result.shards)
+    chart = layout.chart
+    rim = chart.surface.vertices[np.unique(chart.surface.boundary_edges())]
+    from glass_fracture_node.core.curved import CARRY_SPACING
+    from glass_fracture_node.core.geodesic_pattern import _densify
+    edge = float(np.sqrt(np.median(chart.surface.triangle_areas())))
+    radials, far, crossed, kept = 0, 0, 0, 0
+    for i in np.unique(layout.carried_from):
+        if layout.polar.families[i] != 0:
+            continue
+        radials += 1
+        pieces = [chart.lift(result.pattern.polylines[k])[0] for k in np.nonzero(layout.carried_from == i)[0]]
+        crossed += len(pieces) > 1
+        along = sum(float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum()) for p in pieces)
+        dense = _densify(np.asarray(layout.polar.polylines[i], float), CARRY_SPACING * edge)
+        walked = float(np.linalg.norm(np.diff(dense, axis=0), axis=1).sum())
+        at_rim = np.linalg.norm(rim - pieces[-1][-1], axis=1).min() < 0.01
+        kept += int(abs(along / walked - 1.0) < 0.03 or (at_rim and along < walked))
+        far += int(min(p[:, 0].min() for p in pieces) < -0.02)        # the impact is at x = +0.035
+    assert radials >= 15 and far >= 6 and crossed >= 2
+    assert kept >= 0.8 * radials
+
+
+def test_tempered_bottle_dices_all_over():
+    """A tempered bottle dices over all of it (it used to be refused): the flat pane's N50 per area of glass,
+    the far side too; the seam its chart is cut open along leaves no gap or overlap, and is no rim."""
+    from glass_fracture_node.core.solid import offset_solid
+    result = run(bottle_contact("fully_tempered"), BREAKS)
+    shards = result.shards
+    chart = result.layout.chart
+    assert chart.seam is not None
+    assert math.isclose(float(shards.volume.sum()), result.layout.solid_volume, rel_tol=1e-10)
+    assert all_closed(shards)
+    lam = dicing.intensity(result.parameters["n50"])
+    # the far side's body and the base (which the seam crosses to its centre) dice at the flat pane's N50
+    x, z = shards.centroid[:, 0], shards.centroid[:, 2]
+    for part in ((x < 0.0) & (z > 0.01) & (z < 0.19), z < 0.003):
+        assert part.sum() > 150
+        assert part.sum() / shards.area[part].sum() == pytest.approx(lam, rel=0.1)
+    body = (x < 0.0) & (z < 0.19)                   # (the impact zone's cells are larger, and the mouth's band's)
+    assert shards.area[body].max() < 3.0 / lam
+    # EDGE faces: the mouth's rim wall only (as the uncut bottle's solid has it), none along the seam
+    tri = shards.triangles.astype(np.int64) + np.repeat(
+        shards.vertex_offsets.astype(np.int64), np.diff(np.r_[shards.triangle_offsets, len(shards.triangles)]))[:, None]
+    a, b, c = (shards.vertices[tri[:, k]] for k in range(3))
+    tri_area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    from glass_fracture_node.core.chart import insert_point
+    contact = bottle_contact("fully_tempered")
+    mesh, _s, _o = insert_point(contact.pane.surface, contact.point)
+    solid = offset_solid(mesh.vertices, mesh.normals(), mesh.triangles, 0.003)
+    sa, sb, sc = (solid.vertices[solid.triangles[solid.kinds == FaceKind.EDGE][:, k]] for k in range(3))
+    rim_area = 0.5 * np.linalg.norm(np.cross(sb - sa, sc - sa), axis=1).sum()
+    assert tri_area[shards.face_kinds == FaceKind.EDGE].sum() == pytest.approx(rim_area, rel=1e-9)
+    # points through the glass beside the seam lie in exactly one shard
+    points = seam_samples(result, np.random.default_rng(2), 80)
+    inside = np.abs(winding_sums(points, [(solid.vertices, solid.triangles)], points[:1]) - 1.0) < 1e-6
+    assert inside.sum() > 40
+    meshes = [shards.mesh(i) for i in range(len(shards))]
+    assert np.allclose(winding_sums(points[inside], meshes, shards.centroid), 1.0, atol=1e-6)

@@ -34,6 +34,7 @@ class Chart:
     source: int                     # impact vertex
     inside: np.ndarray              # (T,) bool: triangle belongs to the chart
     polygon: shapely.Polygon        # union of the chart triangles in uv (m)
+    seam: np.ndarray | None = None  # (S, 2) directed rim edges of ``surface`` that a seam cut open: glass, not rim
 
     def lift(self, uv: np.ndarray, triangle: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Mid-surface points (m) and normals of chart points ``uv`` (K, 2): barycentric in their triangle.

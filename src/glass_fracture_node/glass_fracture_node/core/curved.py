@@ -28,11 +28,11 @@ import numpy as np
 import shapely
 from glass_fracture_api.materials import Material
 
-from . import curved_dicing, curved_laminate, dicing, geodesic_pattern
+from . import curved_dicing, curved_laminate, dicing, geodesic_pattern, seam
 from .chart import Chart, _component, _triangle_adjacency, chart, insert_point
 from .errors import FractureError
 from .faces import merge_slivers, split
-from .flatten import flatten
+from .flatten import whole
 from .glass_type import DUCTILE_ELONGATION, GlassType
 from .laminate import concat_shards
 from .model import check_impactor
@@ -162,9 +162,9 @@ def run_curved(contact: CurvedContact, overrides: Mapping[str, float] | None = N
     left_out = float(areas[~layout_chart.inside].sum()) / float(areas.sum())
     if plies == 1 and left_out >= CARRY_MIN_SHARE:
         try:
-            flat = flatten(surface, source, pane.id)
+            flat = whole(surface, source, pane.id)
             reach = max(reach, geodesic_pattern.reach(surface, source))
-        except FractureError:                   # not disc-like (a bottle): cracks stop at the cut locus
+        except FractureError:                   # not disc-like (a tube open at both ends): cracks stop at the cut locus
             flat = None
     params = derive(material, h_break, velocity, contact.impactor_mass, contact.impactor_radius, reach,
                     pane.framed, overrides, pane_area=pane.surface.area(), bending_thickness=h_break * plies, laws=laws)
@@ -242,7 +242,7 @@ def run_curved(contact: CurvedContact, overrides: Mapping[str, float] | None = N
         t2 = time.perf_counter()
         scale = float(np.median(curved_dicing._uv_area(flat) / surface.triangle_areas()))
         faces = merge_slivers(split(flat.polygon, cracks), params["min_shard_area"] * scale)
-        shards = shards_on_surface(flat, faces, h, rho, pane.solid)
+        shards = shards_on_surface(flat, faces, h, rho, pane.solid, join_seam=True)
         patterns = [cracks]
         release = np.zeros(len(shards))
         layout = CurvedLayout(flat, side, solid_volume, polar=polar, carried_from=carried_from)
@@ -253,8 +253,8 @@ def run_curved(contact: CurvedContact, overrides: Mapping[str, float] | None = N
             notes.append(f"cracks stop at the cut locus of the impact's geodesic polar chart, which leaves out "
                          f"{100 * left_out:.2g} % of the glass (under {100 * CARRY_MIN_SHARE:g} %: not carried past)")
         elif left_out > 0.0:
-            notes.append("cracks stop at the cut locus: the pane has no single flat chart (it is not disc-like, or "
-                         "it is a long tube such as a bottle), so they are laid out in the impact's geodesic polar "
+            notes.append("cracks stop at the cut locus: the pane has no single flat chart (it is not disc-like, "
+                         "such as a tube open at both ends), so they are laid out in the impact's geodesic polar "
                          "chart only")
         cracks = pattern(layout_chart.polygon, impact, params.values, seed)
         t2 = time.perf_counter()
@@ -288,8 +288,12 @@ def _solid_volume(pane: CurvedPane, surface: Surface, normals: np.ndarray) -> fl
 
 
 def shards_on_surface(layout: Chart, faces: np.ndarray, thickness: float, density: float,
-                      solid: PaneSolid | None = None) -> Shards:
-    """The curved prisms of chart ``faces`` (oriented polygons in uv, m), plus the surface beyond the chart."""
+                      solid: PaneSolid | None = None, join_seam: bool = False) -> Shards:
+    """The curved prisms of chart ``faces`` (oriented polygons in uv, m), plus the surface beyond the chart.
+
+    On a chart cut open along a seam, ``join_seam``: the faces either side of it are one shard where they meet
+    (:func:`.seam.join`; for cracks carried across it), else the seam is a crack (the shards follow the faces).
+    """
     # -- overlay: node the faces' outlines with the chart triangles' edges, then polygonize the pieces
     lines = np.concatenate([_unique_segments(faces), _interior_edges(layout)])
     pieces = shapely.get_parts(shapely.polygonize(shapely.get_parts(shapely.union_all(lines))))
@@ -336,6 +340,14 @@ def shards_on_surface(layout: Chart, faces: np.ndarray, thickness: float, densit
         cap = np.concatenate([cap, cap_out])
         owner = np.concatenate([owner, owner_out])
         cap_tri = np.concatenate([cap_tri, tri_out])
+    merged = None
+    if layout.seam is not None:                         # a chart cut open along a seam: its two sides sewn
+        seam_3d = layout.surface.vertices[layout.seam]
+        cap, owner, merged, cap_tri = seam.sew(cap, owner, g_points, seam_3d, (cap_tri,))
+        rim_3d = layout.surface.vertices[_rim_edges(layout)]
+        if join_seam:
+            owner, n_faces, keep = seam.join(cap, owner, g_points, seam_3d, n_faces + extra_shards)
+            cap, owner, cap_tri, extra_shards = cap[keep], owner[keep], cap_tri[keep], 0
     tol = _tol(layout)
 
     def rim_edge(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -344,6 +356,11 @@ def shards_on_surface(layout: Chart, faces: np.ndarray, thickness: float, densit
         n_all = np.int64(len(g_points))
         shared = np.isin(a * n_all + b, b * n_all + a)
         chart_edge = (a < n_chart_vertices) & (b < n_chart_vertices) & ~shared
+        if merged is not None:                          # a sewn point's neighbours: told in 3-D
+            sewn = chart_edge & (merged[a] | merged[b])
+            chart_edge &= ~sewn
+            mid = 0.5 * (g_points[a[sewn]] + g_points[b[sewn]])
+            out[sewn] = seam.on_segments(mid, rim_3d, seam.tolerance(g_points))
         if rim_xy is not None and chart_edge.any():
             mid = 0.5 * (uniq[a[chart_edge]] + uniq[b[chart_edge]])
             out[chart_edge] = shapely.dwithin(rim_xy, shapely.points(mid), tol)
@@ -420,9 +437,18 @@ def _tol(layout: Chart) -> float:
     return 1e-9 * max(1.0, float(np.abs(layout.uv).max()))
 
 
+def _rim_edges(layout: Chart) -> np.ndarray:
+    """The mesh's rim edges, but those of a seam the chart was cut open along (glass, not rim)."""
+    rim = layout.surface.boundary_edges()
+    if layout.seam is not None:
+        n = len(layout.surface.vertices)
+        rim = rim[~np.isin(rim[:, 0] * n + rim[:, 1], layout.seam[:, 0] * n + layout.seam[:, 1])]
+    return rim
+
+
 def _rim_lines(layout: Chart):
     """The mesh rim inside the chart, as lines in uv (or None)."""
-    rim = layout.surface.boundary_edges()
+    rim = _rim_edges(layout)
     in_chart = np.zeros(len(layout.surface.vertices), bool)
     in_chart[layout.surface.triangles[layout.inside].ravel()] = True
     rim = rim[in_chart[rim[:, 0]] & in_chart[rim[:, 1]]]

@@ -17,7 +17,9 @@ The same laws as a flat pane (:mod:`.dicing`), laid out in the surface's own geo
 * **Cells.** Voronoi cells of the seeds in the conformal flattening of the whole pane (:mod:`.flatten`),
   clipped to its outline (:func:`.dicing.tessellate`). A conformal map is a similarity to first order at
   every point, so each cell is the surface's Voronoi cell to first order in (cell size x the gradient of the
-  log of the map's scale); on a developable pane (a cylinder section) it is exact.
+  log of the map's scale); on a developable pane (a cylinder section) it is exact. A bottle's flattening is
+  cut open along a seam on its far side: the cells the seam crosses are cut along it (two shards each, sewn
+  vertex for vertex, :mod:`.seam`).
 * **Release times.** Geodesic distance from the impact (the log map's radius inside its chart, the heat
   method's distance beyond it; Crane, Weischedel & Wardetzky, ACM TOG 2013) over the dicing front's speed.
 
@@ -35,9 +37,9 @@ import shapely
 from scipy.sparse import coo_matrix
 from scipy.spatial import cKDTree
 
-from . import dicing
+from . import dicing, geodesic_pattern
 from .chart import Chart
-from .flatten import flatten
+from .flatten import whole
 from .surface import Surface
 
 #: Hard core of the far-field seeds, in lattice spacings of the flat pane's N50 (dicing.spacing). Random
@@ -62,7 +64,8 @@ class DicedLayout:
 def dice(surface: Surface, source: int, log_chart: Chart, values, rng: np.random.Generator,
          label: str = "pane") -> DicedLayout:
     """Seeds and cells of a tempered curved pane (module doc); ``values`` the resolved parameters."""
-    flat = flatten(surface, source, label)
+    flat = whole(surface, source, label)
+    flat_t = flat.surface.triangles             # the mesh's triangles, in the same order (cut open along a seam)
     n50, zone, band = values["n50"], values["dicing_impact_zone"], values["dicing_edge_band"]
     a = dicing.spacing(n50)
     lam = dicing.intensity(n50)
@@ -76,7 +79,7 @@ def dice(surface: Surface, source: int, log_chart: Chart, values, rng: np.random
             ring = dicing.seeds(disc, log_chart.uv[source], n50, zone, 0.0, rng)
             tri = log_chart.locate(ring)
             bary = log_chart.barycentric(ring, tri)
-            fixed_uv.append(np.einsum("ik,ikj->ij", bary, flat.uv[surface.triangles[tri]]))
+            fixed_uv.append(np.einsum("ik,ikj->ij", bary, flat.uv[flat_t[tri]]))
             fixed_xyz.append(np.einsum("ik,ikj->ij", bary, surface.vertices[surface.triangles[tri]]))
     # -- far-field candidates, area-uniform on the mesh
     est = lam * float(area3.sum())
@@ -106,7 +109,7 @@ def dice(surface: Surface, source: int, log_chart: Chart, values, rng: np.random
     wanted = int(round(lam * float(area3.sum()) * region.mean()))
     fixed = np.concatenate(fixed_xyz)
     pick = _hard_core(xyz, region, fixed, HARD_CORE * a, wanted)
-    uv_far = np.einsum("ik,ikj->ij", bary[pick], flat.uv[corners[pick]])
+    uv_far = np.einsum("ik,ikj->ij", bary[pick], flat.uv[flat_t[tri[pick]]])
     points = np.concatenate(fixed_uv + [uv_far])
     # -- cells in the flattening; slivers by the chart's typical scale
     scale = float(np.median(_uv_area(flat) / area3))
@@ -210,7 +213,8 @@ def _edge_row(surface: Surface, flat: Chart, rim: _Rim, a: float, band: float, r
     loops = iso_lines(surface, value)
     out_uv = []
     local = np.sqrt(_uv_area(flat) / surface.triangle_areas())
-    for xyz_w, uv_w in ((lp @ surface.vertices, lp @ flat.uv) for lp in loops):
+    seamed = flat.seam is not None              # the chart's vertices are not the mesh's: seeds are placed in 3-D
+    for xyz_w, uv_w in ((lp @ surface.vertices, None if seamed else lp @ flat.uv) for lp in loops):
         seg = np.linalg.norm(np.diff(xyz_w, axis=0), axis=1)
         length = float(seg.sum())
         count = max(3, int(round(length / a)))
@@ -219,7 +223,11 @@ def _edge_row(surface: Surface, flat: Chart, rim: _Rim, a: float, band: float, r
         cum = np.r_[0.0, np.cumsum(seg)]
         k = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(seg) - 1)
         f = ((s - cum[k]) / np.maximum(seg[k], 1e-300))[:, None]
-        out_uv.append(uv_w[k] + f * (uv_w[k + 1] - uv_w[k]))
+        if seamed:
+            tri, bary = geodesic_pattern.locate(flat.surface, xyz_w[k] + f * (xyz_w[k + 1] - xyz_w[k]))
+            out_uv.append(np.einsum("ik,ikj->ij", bary, flat.uv[flat.surface.triangles[tri]]))
+        else:
+            out_uv.append(uv_w[k] + f * (uv_w[k + 1] - uv_w[k]))
     if not out_uv:
         return np.zeros((0, 2)), np.zeros((0, 3))
     uv = np.concatenate(out_uv)

@@ -10,7 +10,8 @@ section) flattens isometrically. If it folds a triangle, Tutte's embedding with 
 circle (Floater, "Mean value coordinates", CAGD 2003), which cannot fold, is used instead.
 
 The result is a :class:`.chart.Chart` whose ``inside`` is every triangle: the curved pipeline's overlay and
-lifting work on it unchanged.
+lifting work on it unchanged. A long tube closed at one end (a bottle) has no such map (its base shrinks
+past double precision); it is flattened cut open along a seam (:func:`seamed`), sewn back by :mod:`.seam`.
 """
 
 from __future__ import annotations
@@ -77,6 +78,109 @@ def flatten(surface: Surface, source: int, label: str = "pane") -> Chart:
     uv -= uv[source]
     polygon = shapely.orient_polygons(shapely.Polygon(uv[rim]))
     return Chart(surface, surface.normals(), uv, int(source), np.ones(len(surface.triangles), bool), polygon)
+
+
+#: The seam keeps this many mesh edges (median length) away from the impact, along the mesh.
+SEAM_CLEARANCE = 3.0
+
+
+def whole(surface: Surface, source: int, label: str = "pane") -> Chart:
+    """The whole surface in one chart: :func:`flatten`, or for a disc-like pane that flattens only with a fold or
+    a vanishing scale (a bottle: a long tube closed at one end), :func:`seamed`."""
+    try:
+        return flatten(surface, source, label)
+    except FractureError:
+        rim = check_disc(surface, label)
+        return seamed(surface, source, rim, label)
+
+
+def seamed(surface: Surface, source: int, rim: np.ndarray, label: str = "pane") -> Chart:
+    """The surface cut open along a seam far from the impact, flattened (LSCM) into one chart (m).
+
+    The seam is the shortest path of mesh edges from the vertex deepest inside the surface (farthest from
+    the rim) to the rim vertex farthest from the impact, both along the mesh and clear of the impact: on a
+    bottle, from the centre of its base across to the far side and up that side to the mouth. Cut open
+    there, a long tube closed at one end unrolls with a bounded scale (the bottle of the tests: 0.34 to 3.0
+    times its median, linear).
+    The chart's surface is the cut-open mesh (the seam's vertices but the deepest one doubled, appended
+    after the mesh's own, triangles in the same order); ``Chart.seam`` lists its new rim edges, which are
+    glass, not the pane's rim: the shards either side of it are sewn vertex for vertex (:mod:`.seam`).
+    """
+    from scipy.sparse.csgraph import dijkstra
+
+    v, t = surface.vertices, surface.triangles
+    edges = np.unique(np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1), axis=0)
+    length = np.linalg.norm(v[edges[:, 1]] - v[edges[:, 0]], axis=1)
+    n = len(v)
+    plain = coo_matrix((np.r_[length, length], (np.r_[edges[:, 0], edges[:, 1]], np.r_[edges[:, 1], edges[:, 0]])),
+                       shape=(n, n)).tocsr()
+    from_rim = dijkstra(plain, indices=rim, min_only=True)
+    from_impact = dijkstra(plain, indices=int(source))
+    # the seam keeps SEAM_CLEARANCE mesh edges away from the impact (a chart's impact lies inside it)
+    clear = from_impact > SEAM_CLEARANCE * float(np.median(length))
+    length = length * np.where(clear[edges].all(axis=1), 1.0, 1e9)
+    graph = coo_matrix((np.r_[length, length], (np.r_[edges[:, 0], edges[:, 1]], np.r_[edges[:, 1], edges[:, 0]])),
+                       shape=(n, n)).tocsr()
+    deep = int(np.argmax(np.where(clear, from_rim, -1.0)))
+    end = int(rim[np.argmax(from_impact[rim])])
+    _d, pred = dijkstra(graph, indices=end, return_predecessors=True)
+    path = [deep]
+    while path[-1] != end:
+        path.append(int(pred[path[-1]]))
+    path = np.array(path[::-1], np.int64)                           # rim -> deep
+    on_rim = np.isin(path, rim)
+    path = path[int(np.nonzero(on_rim)[0].max()):]                  # from where it leaves the rim
+    if int(source) in path.tolist():
+        raise FractureError(f"pane '{label}': the impact lies on the seam that opens the pane into one chart")
+    cut = _cut_open(t, n, path)
+    copies = path[:-1]
+    opened = Surface(np.vstack([v, v[copies]]), cut, np.vstack([surface.normals(), surface.normals()[copies]]))
+    loops = rim_loops(opened)
+    if len(loops) != 1:
+        raise FractureError(f"pane '{label}': cutting the pane open along a seam left {len(loops)} rim loops")
+    uv = _lscm(opened, loops[0])
+    if not _injective(opened, uv):
+        raise FractureError(f"pane '{label}': a pattern over the whole curved pane needs one flat chart of it, and "
+                            "this mesh flattens only with a fold, even cut open along a seam (accepted: a window-, "
+                            "shell-, globe- or bottle-like pane)")
+    uv *= math.sqrt(opened.triangle_areas().sum() / _signed(opened, uv).sum())
+    uv -= uv[source]
+    polygon = shapely.orient_polygons(shapely.Polygon(uv[loops[0]]))
+    # the seam's rim edges: both ends on the seam (the pane's own rim edges have at most one end there)
+    on_seam = np.zeros(len(opened.vertices), bool)
+    on_seam[path] = True
+    on_seam[n:] = True
+    boundary = opened.boundary_edges()
+    seam = boundary[on_seam[boundary[:, 0]] & on_seam[boundary[:, 1]]]
+    return Chart(opened, opened.normals(), uv, int(source), np.ones(len(t), bool), polygon, seam)
+
+
+def _cut_open(t: np.ndarray, n: int, path: np.ndarray) -> np.ndarray:
+    """Triangles with the seam ``path`` (rim vertex first) cut open: the triangles left of it take copies
+    ``n + k`` of its vertices ``path[k]`` (all but the last, where the seam ends inside the glass)."""
+    from scipy.sparse.csgraph import connected_components
+
+    out = t.copy()
+    seam_keys = set((np.minimum(path[:-1], path[1:]) * n + np.maximum(path[:-1], path[1:])).tolist())
+    directed = np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]])
+    tri_of = dict(zip((directed[:, 0] * n + directed[:, 1]).tolist(), np.tile(np.arange(len(t)), 3).tolist()))
+    left = {tri_of[int(a) * n + int(b)] for a, b in zip(path[:-1], path[1:])}
+    for k, p in enumerate(path[:-1].tolist()):
+        fan = np.nonzero(np.any(t == p, axis=1))[0]
+        # fan triangles joined across their edges through p that are not seam edges: the two sides
+        i, j = np.triu_indices(len(fan), 1)
+        rows = []
+        for a, b in zip(i.tolist(), j.tolist()):
+            shared = np.intersect1d(t[fan[a]], t[fan[b]])
+            if len(shared) == 2 and int(shared.min() * n + shared.max()) not in seam_keys:
+                rows.append((a, b))
+        rows = np.array(rows, np.int64).reshape(-1, 2)
+        m = coo_matrix((np.ones(len(rows)), (rows[:, 0], rows[:, 1])), shape=(len(fan), len(fan)))
+        _c, side = connected_components(m, directed=False)
+        mine = [q for q in range(len(fan)) if int(fan[q]) in left]
+        for f in fan[side == side[mine[0]]] if mine else []:
+            out[f][out[f] == p] = n + k
+    return out
 
 
 def _signed(surface: Surface, uv: np.ndarray) -> np.ndarray:

@@ -13,7 +13,10 @@ A radial crack's points keep their geodesic distance from the impact (the expone
 a radial is as long along the glass as on a flat pane of the same glass, up to where it arrests.
 
 The cracks are then written in the whole pane's flattening (:mod:`.flatten`) for the face split. This needs
-a disc-like pane (one rim); a bottle-like pane is refused there, and keeps its single chart.
+a disc-like pane (one rim); a bottle is flattened cut open along a seam on its far side, and a crack that
+crosses the seam is split there into two polylines that both end at the seam's point where it crosses (one
+point on the glass, written once on each side); the shards either side are sewn back together there
+(:mod:`.seam`).
 """
 
 from __future__ import annotations
@@ -72,20 +75,88 @@ def carry(cracks: CrackPattern, log_chart: Chart, flat: Chart, spacing: float) -
         bary[inside] = log_chart.barycentric(pts[inside], tri[inside])
     if not inside.all():
         tri[~inside], bary[~inside], hit[~inside] = _Tracer(log_chart).exp(pts[~inside] - impact)
-    uv = np.einsum("ik,ikj->ij", bary, flat.uv[surface.triangles[tri]])
+    uv = np.einsum("ik,ikj->ij", bary, flat.uv[flat.surface.triangles[tri]])   # (same triangles, maybe cut open)
     uv[np.all(pts == impact, axis=1)] = flat.uv[log_chart.source]   # exactly: the face split finds its hub there
+    crossing = _Seam(flat) if flat.seam is not None else None
+    xyz = np.einsum("ik,ikj->ij", bary, surface.vertices[surface.triangles[tri]])
     polylines, families, source = [], [], []
     for i, family in enumerate(cracks.families):
         a, b = int(bounds[i]), int(bounds[i + 1])
         met = np.nonzero(hit[a:b])[0]
         end = b if len(met) == 0 else a + int(met[0]) + 1          # the first point whose geodesic met the rim
-        if end - a >= 2:
-            polylines.append(uv[a:end])
-            families.append(family)
-            source.append(i)
+        pieces = [uv[a:end]] if crossing is None else crossing.split(uv[a:end], xyz[a:end])
+        for piece in pieces:
+            if len(piece) >= 2:
+                polylines.append(piece)
+                families.append(family)
+                source.append(i)
     carried = CrackPattern(polylines, np.asarray(families, np.uint8), flat.uv[log_chart.source], rings=cracks.rings,
                            dropped_rings=list(cracks.dropped_rings), headings=cracks.headings)
     return carried, np.asarray(source, np.int64)
+
+
+class _Seam:
+    """Where a polyline on the glass crosses the seam a chart was cut open along (:func:`.flatten.seamed`)."""
+
+    def __init__(self, flat: Chart):
+        self.flat = flat
+        self.edges = flat.seam
+        self.ends = flat.surface.vertices[flat.seam]                        # (S, 2, 3) m
+        shapely.prepare(flat.polygon)
+        self.polygon = flat.polygon
+        self.tol = 1e-9 * max(1.0, float(np.abs(flat.uv).max()))
+
+    def split(self, uv: np.ndarray, xyz: np.ndarray) -> list[np.ndarray]:
+        """The polyline (chart ``uv`` and glass ``xyz`` (k, 3) m of its points) in pieces, one per side of the
+        seam: a step that leaves the chart is a crossing, where both pieces end at the seam's point there, as
+        written on each side (on the glass they are one point)."""
+        if len(uv) < 2:
+            return [uv]
+        steps = shapely.linestrings(np.stack([uv[:-1], uv[1:]], axis=1))
+        jumps = np.nonzero(~shapely.dwithin(shapely.boundary(self.polygon), shapely.centroid(steps), self.tol)
+                           & ~shapely.covers(self.polygon, steps))[0]
+        if len(jumps) == 0:
+            return [uv]
+        pieces, start, tail = [], 0, None
+        for j in jumps.tolist():
+            here, there = self.crossing(uv[j], xyz[j], xyz[j + 1])
+            head = uv[start:j + 1]
+            pieces.append(np.vstack([head, here[None]]) if tail is None else np.vstack([tail[None], head, here[None]]))
+            tail, start = there, j + 1
+        pieces.append(uv[start:] if tail is None else np.vstack([tail[None], uv[start:]]))
+        return pieces
+
+    def crossing(self, uv_here: np.ndarray, p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The seam's point nearest the chord p-q on the glass, in uv on this side and on the other."""
+        a, ab = self.ends[:, 0], self.ends[:, 1] - self.ends[:, 0]
+        d = q - p
+        # closest points of the chord p + u d and each seam edge a + s ab, u and s in [0, 1] (Ericson, "Real-Time
+        # Collision Detection", 2005, 5.1.9)
+        r = p[None] - a
+        dd, ee, bb = float(d @ d), np.einsum("ij,ij->i", ab, ab), ab @ d
+        c, f = r @ d, np.einsum("ij,ij->i", ab, r)
+        denom = dd * ee - bb ** 2
+        u = np.where(denom > 1e-30 * dd * ee, np.clip((bb * f - c * ee) / np.maximum(denom, 1e-300), 0.0, 1.0), 0.0)
+        s = (bb * u + f) / ee
+        low, high = s < 0.0, s > 1.0
+        u = np.where(low, np.clip(-c / dd, 0.0, 1.0), np.where(high, np.clip((bb - c) / dd, 0.0, 1.0), u))
+        s = np.clip(s, 0.0, 1.0)
+        gap = np.linalg.norm(p + u[:, None] * d - a - s[:, None] * ab, axis=1)
+        best = int(np.argmin(gap))
+        x = a[best] + s[best] * ab[best]
+        # the seam edge's two sides: the edges with its ends on the glass
+        twin = np.nonzero(np.linalg.norm(self.ends[:, 0] - self.ends[best, 1], axis=1)
+                          + np.linalg.norm(self.ends[:, 1] - self.ends[best, 0], axis=1) < 1e-12)[0]
+        sides = [best] + [int(k) for k in twin if k != best][:1]
+        uv = []
+        for k in sides:
+            e0, e1 = self.ends[k]
+            t = float(np.clip((x - e0) @ (e1 - e0) / ((e1 - e0) @ (e1 - e0)), 0.0, 1.0))
+            uv.append((1.0 - t) * self.flat.uv[self.edges[k, 0]] + t * self.flat.uv[self.edges[k, 1]])
+        if len(uv) == 1:
+            uv.append(uv[0])
+        near = np.argsort([np.linalg.norm(w - uv_here) for w in uv])
+        return uv[int(near[0])], uv[int(near[1])]
 
 
 def _densify(line: np.ndarray, spacing: float) -> np.ndarray:
@@ -137,20 +208,29 @@ class _Tracer:
 
     def locate(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The mesh triangle nearest each point and the point's (clipped) barycentric coordinates in it."""
-        _d, near = self.tree.query(points, k=self.k)
-        near = near.reshape(len(points), self.k)
-        corners = self.surface.vertices[self.surface.triangles[near]]       # (P, k, 3, 3)
-        a, b, c = corners[:, :, 0], corners[:, :, 1], corners[:, :, 2]
-        v0, v1, v2 = b - a, c - a, points[:, None] - a
-        d00, d01, d11 = (np.einsum("pkj,pkj->pk", x, y) for x, y in ((v0, v0), (v0, v1), (v1, v1)))
-        d20, d21 = np.einsum("pkj,pkj->pk", v2, v0), np.einsum("pkj,pkj->pk", v2, v1)
-        den = d00 * d11 - d01 * d01
-        l1 = (d11 * d20 - d01 * d21) / den
-        l2 = (d00 * d21 - d01 * d20) / den
-        bary = np.clip(np.stack([1.0 - l1 - l2, l1, l2], axis=-1), 0.0, None)
-        bary /= bary.sum(axis=-1, keepdims=True)
-        foot = np.einsum("pki,pkij->pkj", bary, corners)
-        best = np.argmin(np.linalg.norm(foot - points[:, None], axis=2), axis=1)
-        rows = np.arange(len(points))
-        return near[rows, best], bary[rows, best]
+        return locate(self.surface, points, self.tree, self.k)
 
+
+def locate(surface: Surface, points: np.ndarray, tree: cKDTree | None = None, k: int = 12
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """The mesh triangle nearest each 3-D point (m) among the ``k`` of nearest centroid (``tree``: a k-d tree of
+    the triangles' centroids), and the point's clipped barycentric coordinates in it."""
+    if tree is None:
+        tree = cKDTree(surface.vertices[surface.triangles].mean(axis=1))
+    k = min(k, len(surface.triangles))
+    _d, near = tree.query(points, k=k)
+    near = near.reshape(len(points), k)
+    corners = surface.vertices[surface.triangles[near]]       # (P, k, 3, 3)
+    a, b, c = corners[:, :, 0], corners[:, :, 1], corners[:, :, 2]
+    v0, v1, v2 = b - a, c - a, points[:, None] - a
+    d00, d01, d11 = (np.einsum("pkj,pkj->pk", x, y) for x, y in ((v0, v0), (v0, v1), (v1, v1)))
+    d20, d21 = np.einsum("pkj,pkj->pk", v2, v0), np.einsum("pkj,pkj->pk", v2, v1)
+    den = d00 * d11 - d01 * d01
+    l1 = (d11 * d20 - d01 * d21) / den
+    l2 = (d00 * d21 - d01 * d20) / den
+    bary = np.clip(np.stack([1.0 - l1 - l2, l1, l2], axis=-1), 0.0, None)
+    bary /= bary.sum(axis=-1, keepdims=True)
+    foot = np.einsum("pki,pkij->pkj", bary, corners)
+    best = np.argmin(np.linalg.norm(foot - points[:, None], axis=2), axis=1)
+    rows = np.arange(len(points))
+    return near[rows, best], bary[rows, best]

@@ -43,7 +43,14 @@ class Offset:
         if (thickness != self.thickness or len(vertices) < n or not np.array_equal(vertices[:n], self.vertices)
                 or not np.array_equal(normals[:n], self.normals) or len(self.triangles) == 0):
             return out
-        t = np.sort(np.asarray(triangles, np.int64), axis=1)
+        # copies of its own vertices (a chart cut open along a seam, :func:`.flatten.seamed`) count as those
+        same = np.arange(len(vertices))
+        if len(vertices) > n:
+            rows = np.ascontiguousarray(np.hstack([vertices, normals]))
+            own = {rows[i].tobytes(): i for i in range(n)}
+            for i in range(n, len(vertices)):
+                same[i] = own.get(rows[i].tobytes(), i)
+        t = np.sort(same[np.asarray(triangles, np.int64)], axis=1)
         known = np.all(t < n, axis=1)
         keys = _keys(self.triangles, n)
         out[known] = np.isin(_keys(t[known], n), keys)
