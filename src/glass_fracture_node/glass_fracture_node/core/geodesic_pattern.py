@@ -194,15 +194,17 @@ class _Tracer:
     def exp(self, vectors: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(triangle, barycentric, met the rim) of the geodesic ends for chart vectors ``vectors`` (k, 2) m."""
         ends = np.empty((len(vectors), 3))
-        hit = np.zeros(len(vectors), bool)
-        for i, vec in enumerate(vectors):
-            length = float(np.linalg.norm(vec))
-            direction = vec @ self.frame
-            direction *= length / max(float(np.linalg.norm(direction)), 1e-300)
-            path = np.asarray(self.tracer.trace_geodesic_from_vertex(self.source, direction), float)
+        traced = np.empty(len(vectors))
+        length = np.linalg.norm(vectors, axis=1)
+        directions = vectors @ self.frame
+        directions *= (length / np.maximum(np.linalg.norm(directions, axis=1), 1e-300))[:, None]
+        trace = self.tracer.trace_geodesic_from_vertex
+        for i, direction in enumerate(directions):
+            path = np.asarray(trace(self.source, direction), float)
             ends[i] = path[-1]
-            traced = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
-            hit[i] = traced < length * (1.0 - 1e-6) - 1e-9
+            step = path[1:] - path[:-1]
+            traced[i] = np.sqrt(np.einsum("ij,ij->i", step, step)).sum()
+        hit = traced < length * (1.0 - 1e-6) - 1e-9
         tri, bary = self.locate(ends)
         return tri, bary, hit
 

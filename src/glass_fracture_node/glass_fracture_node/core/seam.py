@@ -86,9 +86,16 @@ def on_segments(points: np.ndarray, segments: np.ndarray, tol: float) -> np.ndar
 def _near(points: np.ndarray, segments: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
     """(P, S) bool: point within ``tol`` of segment; (P, S) its parameter along it (clipped to [0, 1])."""
     a, ab = segments[:, 0], segments[:, 1] - segments[:, 0]
-    rel = points[:, None] - a[None]                                          # (P, S, 3)
-    t = np.clip(np.einsum("psj,sj->ps", rel, ab) / np.einsum("sj,sj->s", ab, ab), 0.0, 1.0)
-    return np.linalg.norm(rel - t[..., None] * ab[None], axis=2) <= tol, t
+    near = np.zeros((len(points), len(segments)), bool)
+    t = np.zeros((len(points), len(segments)))
+    # only points within half the longest segment (and tol) of some segment's middle can lie on one
+    reach = 0.5 * float(np.linalg.norm(ab, axis=1).max()) + tol
+    d, _i = cKDTree(a + 0.5 * ab).query(points, distance_upper_bound=reach)
+    rows = np.nonzero(np.isfinite(d))[0]
+    rel = points[rows][:, None] - a[None]                                    # (R, S, 3)
+    t[rows] = np.clip(np.einsum("psj,sj->ps", rel, ab) / np.einsum("sj,sj->s", ab, ab), 0.0, 1.0)
+    near[rows] = np.linalg.norm(rel - t[rows][..., None] * ab[None], axis=2) <= tol
+    return near, t
 
 
 def _split(cap, owner, extra, points, row, near_s, t_s, seam_ids, a, ab, tol):
@@ -169,7 +176,13 @@ def join(cap: np.ndarray, owner: np.ndarray, points: np.ndarray, segments: np.nd
     _n, label = connected_components(graph, directed=False)
     present, new = np.unique(label[owner], return_inverse=True)
     new = new.astype(np.int64)
-    return new, len(present), ~_folds(cap, new)
+    used = np.unique(cap)
+    on_seam = np.zeros(len(points), bool)
+    on_seam[used] = on_segments(points[used], segments, tolerance(points))
+    maybe = np.nonzero(on_seam[cap].all(axis=1))[0]                 # (a fold lies along the seam)
+    keep = np.ones(len(cap), bool)
+    keep[maybe[_folds(cap[maybe], new[maybe])]] = False
+    return new, len(present), keep
 
 
 def _folds(cap: np.ndarray, owner: np.ndarray) -> np.ndarray:
