@@ -176,13 +176,7 @@ def join(cap: np.ndarray, owner: np.ndarray, points: np.ndarray, segments: np.nd
     _n, label = connected_components(graph, directed=False)
     present, new = np.unique(label[owner], return_inverse=True)
     new = new.astype(np.int64)
-    used = np.unique(cap)
-    on_seam = np.zeros(len(points), bool)
-    on_seam[used] = on_segments(points[used], segments, tolerance(points))
-    maybe = np.nonzero(on_seam[cap].all(axis=1))[0]                 # (a fold lies along the seam)
-    keep = np.ones(len(cap), bool)
-    keep[maybe[_folds(cap[maybe], new[maybe])]] = False
-    return new, len(present), keep
+    return new, len(present), ~_folds(cap, new)
 
 
 def _folds(cap: np.ndarray, owner: np.ndarray) -> np.ndarray:
@@ -191,12 +185,8 @@ def _folds(cap: np.ndarray, owner: np.ndarray) -> np.ndarray:
     lowest = np.argmin(cap, axis=1)
     rows = np.arange(len(cap))
     a, b, c = cap[rows, lowest], cap[rows, (lowest + 1) % 3], cap[rows, (lowest + 2) % 3]
-    forward = np.stack([owner, a, b, c], axis=1)
-    backward = np.stack([owner, a, c, b], axis=1)
-    both = np.concatenate([forward, backward])
-    _u, inverse, counts = np.unique(both, axis=0, return_inverse=True, return_counts=True)
-    inverse = inverse.ravel()
-    # a triangle folds if its reversed form is also some triangle's forward form
-    forward_ids = np.zeros(len(_u), bool)
-    forward_ids[inverse[:len(cap)]] = True
-    return forward_ids[inverse[len(cap):]] & (b != c)
+    def rows(*columns):
+        return np.ascontiguousarray(np.stack(columns, axis=1).astype(np.int64)).view(np.dtype((np.void, 32))).ravel()
+
+    # a triangle folds if its reversed form is also a triangle of the shard
+    return np.isin(rows(owner, a, c, b), rows(owner, a, b, c)) & (b != c)
