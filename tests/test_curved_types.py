@@ -543,3 +543,27 @@ def test_tempered_bottle_dices_all_over():
     assert inside.sum() > 40
     meshes = [shards.mesh(i) for i in range(len(shards))]
     assert np.allclose(winding_sums(points[inside], meshes, shards.centroid), 1.0, atol=1e-6)
+
+
+def test_bottle_struck_by_its_mouth_gives_closed_sewn_shards():
+    """An impact 4 cm below the mouth of the bottle given as a closed solid (the draw of the sweep that found
+    two cap triangles of one shard laid on each other, reversed, by the sewing): closed shards that fill it."""
+    from glass_fracture_node.core.surface import bottle, thin_solid
+    from glass_sim_node.mesh_pane import solid
+    surface = bottle(edge=0.01)
+    mid, h, closed = thin_solid(*solid(surface.vertices, surface.triangles, 0.003), "bottle")
+    normals = mid.normals()
+    rng = np.random.default_rng(9)
+    for _trial in range(5):                                     # (the sweep's draw order)
+        tri = mid.triangles[rng.integers(len(mid.triangles))]
+        w = rng.dirichlet([1, 1, 1])
+        side = rng.choice([-1.0, 1.0])
+        speed, seed = rng.uniform(3, 20), int(rng.integers(1, 1000))
+    p, n = w @ mid.vertices[tri], w @ normals[tri]
+    n /= np.linalg.norm(n)
+    assert p[2] > 0.25
+    result = run(CurvedContact(CurvedPane(mid, h, LIBRARY.get_preset("annealed_soda_lime"), solid=closed),
+                               p + side * 0.5 * h * n, -side * speed * n, 0.2, 0.02, seed=seed), BREAKS)
+    assert result.layout.chart.seam is not None
+    assert math.isclose(float(result.shards.volume.sum()), closed.volume, rel_tol=1e-10)
+    assert all_closed(result.shards)
