@@ -21,7 +21,9 @@ from glass_fracture_node.core.surface import (Surface, bottle, cylinder_section,
 from conftest import ROOT
 
 LIBRARY = load_materials(ROOT / "config" / "materials.yaml")
-FEW = {"radials": 6, "concentrics": 3, "branch_chance": 0.0, "breaking_speed": 0.0}
+#: Few shards: annealed glass without its comminution zone here (the zone's chips on curved panes are tested in
+#: test_curved_glass_types.py).
+FEW = {"radials": 6, "concentrics": 3, "branch_chance": 0.0, "breaking_speed": 0.0, "crush_share": 0.0}
 BREAKS = {"breaking_speed": 0.0}           # tempered glass holds a thrown ball: these tests are about the break
 
 # (surface, thickness m, material, impact point on the +normal face direction, impactor velocity m/s)
@@ -438,7 +440,7 @@ def test_the_cut_of_a_surface_pane_is_its_prisms(results, name, sliver):
     centroid by under 0.1 um; the cylinder's rim walls are flat.)
     """
     from glass_fracture_node.core.cut import cut
-    from glass_fracture_node.core import curved
+    from glass_fracture_node.core import curved_shards as curved
     from glass_fracture_node.core.solid import offset_solid
     result = results[name]
     chart = result.layout.chart
@@ -498,7 +500,7 @@ def test_the_prisms_used_for_a_solid_are_its_manifold3d_cut(name):
     manifold3d cuts from it (equal volumes and centroids, an empty difference either way). The impact lies
     inside a mesh triangle (a vertex inserted there keeps the triangle's faces); the windshield's twisted
     rim walls and the globe's are cut."""
-    from glass_fracture_node.core import curved
+    from glass_fracture_node.core import curved_shards as curved
     from glass_fracture_node.core.cut import cut
     _make, _h, material, xy, point = SHAPES[name]
     mid, h, solid = thin_solid(*thin_solid_of(name), name)
