@@ -16,6 +16,7 @@ from glass_fracture_api.enums import ConcentricMode, CrackFamily
 
 from .arrest import Network, first_hits
 from .errors import FractureError
+from .walk import Walk
 
 RADIAL, BRANCH, CONCENTRIC = CrackFamily.RADIAL, CrackFamily.BRANCH, CrackFamily.CONCENTRIC
 #: Walks are this many times longer than the straight distance to the farthest outline vertex.
@@ -67,31 +68,6 @@ def family_streams(seed: int) -> dict[int, np.random.Generator]:
     return {family: np.random.default_rng(child) for family, child in zip((RADIAL, BRANCH, CONCENTRIC), children)}
 
 
-def walk(rng: np.random.Generator, starts: np.ndarray, headings: np.ndarray, n_steps: int, step: float,
-         curviness: float, jaggedness: float, spacing: float | None = None) -> np.ndarray:
-    """Tentative crack paths, (m, n_steps + 1, 2): a heading random walk of ``step`` m per point.
-
-    The heading changes by N(0, curviness) rad per step; each point (not the start) is displaced
-    sideways by N(0, jaggedness) m without accumulating. With ``spacing`` (rad, the angle between
-    neighbouring cracks from one point) the jitter near the start is capped at a fifth of the gap to
-    the neighbour, so a jagged star does not cross itself at its centre.
-    """
-    m = len(starts)
-    turns = rng.normal(0.0, curviness, (m, n_steps)) if curviness > 0 else np.zeros((m, n_steps))
-    turns[:, 0] = 0.0
-    theta = headings[:, None] + np.cumsum(turns, axis=1)
-    direction = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
-    centre = starts[:, None, :] + np.cumsum(step * direction, axis=1)
-    if jaggedness > 0:
-        side = rng.normal(0.0, 1.0, (m, n_steps))
-        sigma = np.full(n_steps, jaggedness)
-        if spacing is not None:
-            sigma = np.minimum(sigma, 0.2 * spacing * step * np.arange(1, n_steps + 1))
-        side = side * sigma
-        centre = centre + side[..., None] * np.stack([-direction[..., 1], direction[..., 0]], axis=-1)
-    return np.concatenate([starts[:, None, :], centre], axis=1)
-
-
 def pattern(polygon: shapely.Polygon, impact: np.ndarray, params, seed: int,
             headings: np.ndarray | None = None) -> CrackPattern:
     """Radial cracks with recursive branching, then concentric cracks, on ``polygon`` (pane frame, m).
@@ -127,31 +103,28 @@ def pattern(polygon: shapely.Polygon, impact: np.ndarray, params, seed: int,
             raise FractureError(f"internal: {len(headings)} radial headings for {n_radials} radials")
     start_headings = headings.copy()
     starts = np.repeat(impact[None, :], n_radials, axis=0)
-    paths = walk(rng_r, starts, headings, n_steps, step, float(params["radial_curviness"]),
-                 float(params["radial_jaggedness"]), spacing=2 * np.pi / max(n_radials, 1))
+    walk = Walk(rng_r, starts, headings, n_steps, step, float(params["radial_curviness"]),
+                float(params["radial_jaggedness"]), spacing=2 * np.pi / max(n_radials, 1))
     chance = float(params["branch_chance"])
     angle = float(params["branch_angle"])
     family = RADIAL
     for generation in range(MAX_GENERATIONS + 1):
-        if len(paths) == 0:
+        if len(walk) == 0:
             break
-        branch_at = _branch_points(rng_b, len(paths), n_steps, chance if generation < MAX_GENERATIONS else 0.0)
-        cut, children = _resolve(network, paths, branch_at, impact, terminate, step, angle)
-        for path in cut:
-            polylines.append(path)
-            families.append(family)
-        if not children:
+        branch_at = _branch_points(rng_b, len(walk), n_steps, chance if generation < MAX_GENERATIONS else 0.0)
+        cut, child_starts, child_headings = _resolve(network, walk, branch_at, impact, terminate, step, angle)
+        polylines.extend(cut)
+        families.extend([family] * len(cut))
+        if not len(child_starts):
             break
-        child_starts = np.array([c[0] for c in children])
-        child_headings = np.array([c[1] for c in children])
         child_reach = float(np.max(np.linalg.norm(outline[None, :, :] - child_starts[:, None, :], axis=2)))
         n_steps = max(2, math.ceil(WALK_REACH_FACTOR * child_reach / step))
-        if len(children) * (n_steps + 1) > MAX_POINTS:
-            raise FractureError(f"branch_chance = {float(params['branch_chance']):g} makes {len(children)} branches in "
-                                f"generation {generation + 1} ({len(children) * (n_steps + 1)} points; "
+        if len(child_starts) * (n_steps + 1) > MAX_POINTS:
+            raise FractureError(f"branch_chance = {float(params['branch_chance']):g} makes {len(child_starts)} "
+                                f"branches in generation {generation + 1} ({len(child_starts) * (n_steps + 1)} points; "
                                 f"accepted: at most {MAX_POINTS})")
-        paths = walk(rng_b, child_starts, child_headings, n_steps, step, float(params["radial_curviness"]),
-                     float(params["radial_jaggedness"]))
+        walk = Walk(rng_b, child_starts, child_headings, n_steps, step, float(params["radial_curviness"]),
+                    float(params["radial_jaggedness"]))
         chance = chance * chance            # the thesis squares the branch chance each generation
         family = BRANCH
 
@@ -188,72 +161,91 @@ def _branch_points(rng: np.random.Generator, m: int, n_steps: int, chance: float
     return first
 
 
-def _resolve(network: Network, paths: np.ndarray, branch_at: np.ndarray, impact: np.ndarray,
+def _resolve(network: Network, walk: Walk, branch_at: np.ndarray, impact: np.ndarray,
              terminate: float, step: float, branch_angle: float
-             ) -> tuple[list[np.ndarray], list[tuple[np.ndarray, float]]]:
+             ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
     """Cut one generation of tentative paths where each stops, in order; return cuts and branch seeds.
 
     A crack stops at the first of: the pane's edge, an earlier crack (T-junction), the terminating
     distance, or its branch point (where it splits into two children ``branch_angle`` rad apart).
     Crack i stops at crack j < i of its generation only where j reached. The cracks that cross no earlier
     crack are resolved at once; the others in waves, each after the waves of the cracks it crosses.
+
+    Returns the kept polylines of at least two points (in crack order), and the children's starts (n, 2) m
+    and headings (n,) rad, two per branching crack.
     """
-    m = len(paths)
-    pos, point = first_hits(network, paths)
+    pos, point = first_hits(network, walk, branch_at)
     on_crack = np.isfinite(pos)
     if terminate > 0:
-        t_pos, t_point = _leave_circle(paths, impact, terminate)
+        walk.extend_all()
+        t_pos, t_point = _leave_circle(walk.points, impact, terminate)
         sooner = t_pos < pos
         pos = np.where(sooner, t_pos, pos)
         point = np.where(sooner[:, None], t_point, point)
         on_crack &= ~sooner
-    cuts: list = [None] * m
-    branching = np.zeros(m, bool)
-    free = np.setdiff1d(np.arange(m), np.array(sorted(network._same), np.int64))
-    for i in free.tolist():
-        cuts[i], branching[i] = _cut(paths[i], float(pos[i]), point[i], bool(on_crack[i]), int(branch_at[i]), step)
-    network.accept_many(free, [cuts[i] for i in free.tolist()])
-    for wave in network.waves():
-        w_pos, w_point = network.first_hits_of_wave(wave, pos[wave], point[wave])
-        for i, p, q in zip(wave.tolist(), w_pos.tolist(), w_point):
-            crack = bool(on_crack[i]) if p == pos[i] else True
-            cuts[i], branching[i] = _cut(paths[i], p, q, crack, int(branch_at[i]), step)
-        network.accept_many(wave, [cuts[i] for i in wave.tolist()])
-    network.close_generation()
-    cut_paths: list[np.ndarray] = []
-    children: list[tuple[np.ndarray, float]] = []
-    for i, cut in enumerate(cuts):
-        if len(cut) < 2:
+    level = network.waves()
+    parts = []
+    for w in range(int(level.max(initial=0)) + 1):
+        cracks = np.nonzero(level == w)[0]
+        if not len(cracks):
             continue
-        cut_paths.append(cut)
-        if branching[i]:
-            d = cut[-1] - cut[-2]
-            heading = math.atan2(d[1], d[0])
-            children.append((cut[-1].copy(), heading + 0.5 * branch_angle))
-            children.append((cut[-1].copy(), heading - 0.5 * branch_angle))
-    return cut_paths, children
+        w_pos, w_point, w_crack = pos[cracks], point[cracks], on_crack[cracks]
+        if w:
+            w_pos, w_point = network.first_hits_of_wave(cracks, w_pos, w_point)
+            w_crack = np.where(w_pos == pos[cracks], w_crack, True)
+        lengths, points, branching = _cut(walk, cracks, w_pos, w_point, w_crack, branch_at[cracks], step)
+        network.accept_many(cracks, points, lengths)
+        parts.append((cracks, lengths, points, branching))
+    network.close_generation()
+    cracks, lengths, branching = (np.concatenate([part[q] for part in parts]) for q in (0, 1, 3))
+    points = np.concatenate([part[2] for part in parts])
+    ends = np.cumsum(lengths)
+    order = np.argsort(cracks, kind="stable")
+    kept = order[lengths[order] >= 2]
+    cut_paths = [points[a:b] for a, b in zip((ends[kept] - lengths[kept]).tolist(), ends[kept].tolist())]
+    forks = kept[branching[kept]]                                  # branching cracks, in crack order
+    tip, before = points[ends[forks] - 1], points[ends[forks] - 2]
+    heading = np.arctan2(tip[:, 1] - before[:, 1], tip[:, 0] - before[:, 0])
+    child_starts = np.repeat(tip, 2, axis=0)
+    child_headings = np.stack([heading + 0.5 * branch_angle, heading - 0.5 * branch_angle], axis=1).ravel()
+    return cut_paths, child_starts, child_headings
 
 
-def _cut(path: np.ndarray, pos: float, point: np.ndarray, on_crack: bool, branch_at: int, step: float
-         ) -> tuple[np.ndarray, bool]:
-    """The kept part of a tentative ``path`` that stops at ``pos`` (segment + fraction) or branches first."""
-    if pos <= 0.0:                              # starts on the edge heading off the pane
-        return path[:1], False
+def _cut(walk: Walk, cracks: np.ndarray, pos: np.ndarray, point: np.ndarray, on_crack: np.ndarray,
+         branch_at: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The kept parts of the tentative paths ``walk.points[cracks]`` that stop at ``pos`` (segment + fraction) at
+    ``point`` (on an earlier crack where ``on_crack``) or branch first (at point ``branch_at``).
+
+    Returns them packed: points kept per crack (n,), the points in turn (sum, 2) m, and which branch.
+    """
+    n_points = walk.n_points
+    on_edge = pos <= 0.0                            # starts on the edge heading off the pane
+    branching = ~on_edge & (branch_at < pos)
+    stops = ~on_edge & ~branching & np.isfinite(pos)
+    walk.extend(cracks[~(on_edge | branching | stops)], n_points)     # the whole walk is kept
+    paths = walk.points
+    keep = np.where(on_edge, 1, np.where(branching, branch_at + 1, n_points))
     # A walk's points are distinct (each is a step from the last); only the cut tail can repeat one.
-    if branch_at < pos:
-        return path[: branch_at + 1].copy(), True
-    if not math.isfinite(pos):
-        return path.copy(), False
-    j = int(min(pos, len(path) - 2))
-    tail = point
-    if on_crack:                                # overshoot so that noding sees the junction
-        seg = path[j + 1] - path[j]
-        norm = math.hypot(seg[0], seg[1])
-        if norm > 0:
-            tail = point + seg / norm * OVERSHOOT * step
-    if tail[0] == path[j, 0] and tail[1] == path[j, 1]:
-        return path[: j + 1].copy(), False
-    return np.vstack([path[: j + 1], tail[None, :]]), False
+    s = np.nonzero(stops)[0]
+    crack, j = cracks[s], np.minimum(pos[s], n_points - 2).astype(np.int64)
+    tail = point[s]
+    seg = paths[crack, j + 1] - paths[crack, j]
+    norm = np.hypot(seg[:, 0], seg[:, 1])
+    over = on_crack[s] & (norm > 0)                 # overshoot so that noding sees the junction
+    tail[over] = tail[over] + seg[over] / norm[over, None] * OVERSHOOT * step
+    end = paths[crack, j]
+    has_tail = np.zeros(len(cracks), bool)
+    has_tail[s] = (tail[:, 0] != end[:, 0]) | (tail[:, 1] != end[:, 1])
+    keep[s] = j + 1
+    lengths = keep + has_tail
+    first = np.cumsum(lengths) - lengths
+    owner = np.repeat(np.arange(len(cracks)), keep)
+    index = np.arange(len(owner)) - np.repeat(np.cumsum(keep) - keep, keep)
+    points = np.empty((int(lengths.sum()), 2))
+    points[first[owner] + index] = paths[cracks[owner], index]
+    tails = s[has_tail[s]]
+    points[first[tails] + keep[tails]] = tail[has_tail[s]]
+    return lengths, points, branching
 
 
 def _leave_circle(paths: np.ndarray, impact: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
