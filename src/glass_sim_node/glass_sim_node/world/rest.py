@@ -8,14 +8,23 @@ import pybullet
 from .swap import SHARD_MARGIN
 
 #: A shard slower on average than these for SLEEP_AFTER s comes to rest (m/s, rad/s, s); checked every
-#: SLEEP_CHECK steps from its displacement since the last check.
-SLEEP_LINEAR, SLEEP_ANGULAR, SLEEP_AFTER, SLEEP_CHECK = 0.02, 0.2, 0.5, 12
+#: SLEEP_CHECK steps from its displacement since the last check. 0.3 s: by 2 s after the demo's break 400 of its
+#: 666 shards rest instead of 270 (0.35 s once let a shard rest 3 mm in the floor: one pinned under a resting
+#: shard, which now wakes). A shard tied into a laminated sheet waits SHEET_SLEEP_AFTER: resting, it is static
+#: and its joints pull on an anchor that cannot give (at 0.3 s a framed windshield tore a joint in 0.5 s).
+SLEEP_LINEAR, SLEEP_ANGULAR, SLEEP_AFTER, SLEEP_CHECK = 0.02, 0.2, 0.3, 12
+SHEET_SLEEP_AFTER = 0.5
 #: Bullet collision filter groups: moving bodies (Bullet's default group) and resting shards
 MOVING_GROUP, RESTING_GROUP = 1, 4
 #: m/s: a resting shard touched by a body faster than this moves again
 WAKE_SPEED = 0.05
 #: m: a shard deeper than this in anything it touches is not sent to sleep (twice the collision margin)
 SLEEP_DEPTH = 2 * SHARD_MARGIN
+#: awake shards up to which the contacts of a few bodies are asked body by body: pybullet builds a tuple for
+#: every contact point it returns, and a pile keeps the last points of its resting shards (static against
+#: static, no longer updated) in the world's list; while many shards move, one query for all is cheaper (each
+#: per-body query scans every contact manifold in the world)
+FEW_BODIES = 48
 
 
 class Rest:
@@ -39,8 +48,31 @@ class Rest:
         self._contact_step, self._contact_arrays = self.steps, out
         return out
 
+    def _contacts_of(self, bodies) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The contact points of the last step that involve any of ``bodies`` (as :meth:`_contacts`)."""
+        bodies = list(bodies)
+        awake = sum(len(s.bodies) for s in self.shard_sets) - len(self.resting)
+        if len(bodies) > FEW_BODIES or awake > FEW_BODIES or self._contact_step == self.steps:
+            a, b, distance, force = self._contacts()
+            if not len(a):
+                return a, b, distance, force
+            mine = np.isin(a, bodies) | np.isin(b, bodies)
+            return a[mine], b[mine], distance[mine], force[mine]
+        rows, seen = [], set()
+        for body in bodies:
+            for cp in pybullet.getContactPoints(bodyA=body, physicsClientId=self.client):
+                if cp[2] not in seen:           # a pair of two asked bodies comes once
+                    rows.append(cp[1:3] + cp[8:10])
+            seen.add(body)
+        if not rows:
+            empty = np.zeros(0)
+            return empty.astype(int), empty.astype(int), empty, empty
+        table = np.array(rows)
+        return table[:, 0].astype(int), table[:, 1].astype(int), table[:, 2], table[:, 3]
+
     def _sleep_calm_shards(self) -> None:
-        """Shards calm for SLEEP_AFTER s rest as static bodies (mass 0) until an awake body strikes them.
+        """Shards calm for SLEEP_AFTER s rest as static bodies (mass 0) until an awake body strikes them or lies
+        deeper than SLEEP_DEPTH inside them.
 
         Bullet sleeps whole islands only, and a pile of touching shards is one island that any jittering
         shard keeps awake (and costly). A resting shard made static leaves its island; it wakes (its mass
@@ -48,7 +80,9 @@ class Rest:
         """
         p, c = pybullet, self.client
         resting = self.resting
-        a, b, distance, _ = self._contacts()
+        # what matters is what the awake bodies touch: resting shards they strike, and how deep each one is
+        awake = [b for s in self.shard_sets for b in s.bodies if b not in resting]
+        a, b, distance, _ = self._contacts_of(awake + [imp.body for imp in self.impactors])
         if resting and len(a):
             a_rests = np.isin(a, list(resting))
             b_rests = np.isin(b, list(resting))
@@ -56,7 +90,10 @@ class Rest:
             still = np.where(a_rests, a, b)[mixed]
             other = np.where(a_rests, b, a)[mixed]
             speeds = {o: float(np.linalg.norm(p.getBaseVelocity(int(o), physicsClientId=c)[0])) for o in set(other)}
-            for body in set(still[[speeds[o] > WAKE_SPEED for o in other]].tolist()):
+            # struck, or holding an awake body inside it: static, a resting shard would press a shard under it
+            # into the floor for good (neither can give way), so it moves again and the solver parts them
+            deep = distance[mixed] < -SLEEP_DEPTH
+            for body in set(still[np.array([speeds[o] > WAKE_SPEED for o in other], bool) | deep].tolist()):
                 if body in resting:
                     self.wake(body)
         # deepest contact of each body (m, negative inside; 0 without contacts)
@@ -76,6 +113,8 @@ class Rest:
             s.calm = np.where(slow, s.calm + span, 0.0)
             for i in np.nonzero(s.calm >= SLEEP_AFTER)[0]:
                 body = s.bodies[i]
+                if body in self.bonded and s.calm[i] < SHEET_SLEEP_AFTER:
+                    continue
                 s.calm[i] = 0.0
                 if body in resting or any(r[1] == body for r in self.releasing):
                     continue
