@@ -208,7 +208,7 @@ def _has_inner(surface: Surface, rim: _Rim, band: float) -> bool:
 
 def _edge_row(surface: Surface, flat: Chart, rim: _Rim, a: float, band: float, rng: np.random.Generator):
     """Seeds ``a`` apart along the iso-line of rim distance at the flat row depth: (uv in ``flat``, 3-D points)."""
-    depth = dicing._row_depth(a, band)
+    depth = dicing.row_depth(a, band)
     value = rim.distance(surface.vertices, 2.0 * band) - depth
     loops = iso_lines(surface, value)
     out_uv = []

@@ -201,9 +201,6 @@ def row_depth(a: float, edge_band: float) -> float:
     return max(0.5 * edge_band, edge_band - 0.5 * a)
 
 
-#: The old private name, still used by the curved dicing (which is to call :func:`row_depth`).
-_row_depth = row_depth
-
 
 def _edge_row(polygon: shapely.Polygon, a: float, edge_band: float, rng: np.random.Generator) -> np.ndarray:
     """Seeds a lattice spacing ``a`` apart along the edge band (outline and holes), jittered."""
