@@ -31,7 +31,7 @@ from . import curved_chemical, curved_dicing, curved_laminate, curved_radial, di
 from .chart import Chart, chart, insert_point
 from .curved_shards import pane_volume, shards_on_surface
 from .errors import FractureError
-from .flatten import flatten
+from .flatten import whole
 from .glass_type import DUCTILE_ELONGATION, GlassType
 from .laminate import concat_shards
 from .model import check_impactor
@@ -158,9 +158,9 @@ def run_curved(contact: CurvedContact, overrides: Mapping[str, float] | None = N
     left_out = float(areas[~layout_chart.inside].sum()) / float(areas.sum())
     if plies == 1 and left_out >= CARRY_MIN_SHARE:
         try:
-            flat = flatten(surface, source, pane.id)
+            flat = whole(surface, source, pane.id)
             reach = max(reach, geodesic_pattern.reach(surface, source))
-        except FractureError:                   # not disc-like (a bottle): cracks stop at the cut locus
+        except FractureError:                   # not disc-like (a tube open at both ends): cracks stop at the cut locus
             flat = None
     params = derive(material, h_break, velocity, contact.impactor_mass, contact.impactor_radius, reach,
                     pane.framed, overrides, pane_area=pane.surface.area(), bending_thickness=h_break * plies, laws=laws)
@@ -252,13 +252,13 @@ def run_curved(contact: CurvedContact, overrides: Mapping[str, float] | None = N
             notes.append(f"cracks stop at the cut locus of the impact's geodesic polar chart, which leaves out "
                          f"{100 * left_out:.2g} % of the glass (under {100 * CARRY_MIN_SHARE:g} %: not carried past)")
         elif flat is None and left_out > 0.0:
-            notes.append("cracks stop at the cut locus: the pane has no single flat chart (it is not disc-like, or "
-                         "it is a long tube such as a bottle), so they are laid out in the impact's geodesic polar "
+            notes.append("cracks stop at the cut locus: the pane has no single flat chart (it is not disc-like, "
+                         "such as a tube open at both ends), so they are laid out in the impact's geodesic polar "
                          "chart only")
         edge = float(np.sqrt(np.median(surface.triangle_areas())))
         radial = curved_radial.lay_out(layout_chart, flat, reach, params.values, seed, CARRY_SPACING * edge)
         t2 = time.perf_counter()
-        shards = shards_on_surface(radial.chart, radial.faces, h, rho, pane.solid)
+        shards = shards_on_surface(radial.chart, radial.faces, h, rho, pane.solid, join_seam=True)
         cracks = radial.cracks
         patterns = [cracks]
         release = np.zeros(len(shards))

@@ -17,7 +17,7 @@ import mapbox_earcut
 import numpy as np
 import shapely
 
-from . import clip, planar
+from . import clip, planar, seam
 from .caps import cap_triangles, ccw, unique_rows
 from .chart import Chart, _component, _triangle_adjacency
 from .cut import shards as cut_shards
@@ -36,8 +36,13 @@ def pane_volume(surface: Surface, normals: np.ndarray, thickness: float) -> floa
 
 
 def shards_on_surface(layout: Chart, faces: np.ndarray, thickness: float, density: float,
-                      solid: PaneSolid | None = None) -> Shards:
-    """The curved prisms of chart ``faces`` (oriented polygons in uv, m), plus the surface beyond the chart."""
+                      solid: PaneSolid | None = None, join_seam: bool = False) -> Shards:
+    """The curved prisms of chart ``faces`` (oriented polygons in uv, m), plus the surface beyond the chart.
+
+    On a chart cut open along a seam (:func:`.flatten.seamed`) the two sides are sewn vertex for vertex
+    (:func:`.seam.sew`); ``join_seam``: the faces either side of it are one shard where they meet
+    (:func:`.seam.join`; for cracks carried across it), else the seam is a crack (the shards follow the faces).
+    """
     # -- overlay: a face in the interior of one chart triangle (a chip, most diced cells) is its own piece; a
     # convex face inside the chart is clipped against its triangles in numpy (:mod:`.clip`); the others'
     # outlines are noded with the chart triangles' edges and polygonized into pieces
@@ -79,16 +84,26 @@ def shards_on_surface(layout: Chart, faces: np.ndarray, thickness: float, densit
     local[flip] = local[flip][:, ::-1]
     cap = gid[local]
     owner = piece_face[tri_piece]
+    cap_tri = piece_tri[tri_piece]                      # the mesh triangle each cap triangle lies in
     n_faces = len(faces)
     # -- the surface beyond the chart: one shard per connected piece, sewn along the chart's edge
     n_chart_vertices = len(uniq)
     rim_xy = _rim_lines(layout)
     g_points, g_normals, extra_shards, rim_beyond = points, normals, 0, None
     if not layout.inside.all():
-        cap_out, owner_out, g_points, g_normals, extra_shards, rim_beyond = _beyond(layout, uniq, points, normals,
-                                                                                   n_faces)
+        cap_out, owner_out, g_points, g_normals, extra_shards, rim_beyond, tri_out = _beyond(layout, uniq, points,
+                                                                                            normals, n_faces)
         cap = np.concatenate([cap, cap_out])
         owner = np.concatenate([owner, owner_out])
+        cap_tri = np.concatenate([cap_tri, tri_out])
+    merged = None
+    if layout.seam is not None:                         # a chart cut open along a seam: its two sides sewn
+        seam_3d = layout.surface.vertices[layout.seam]
+        cap, owner, merged, cap_tri = seam.sew(cap, owner, g_points, seam_3d, (cap_tri,))
+        rim_3d = layout.surface.vertices[_rim_edges(layout)]
+        if join_seam:
+            owner, n_faces, keep = seam.join(cap, owner, g_points, seam_3d, n_faces + extra_shards)
+            cap, owner, cap_tri, extra_shards = cap[keep], owner[keep], cap_tri[keep], 0
     tol = _tol(layout)
 
     def rim_edge(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -97,6 +112,11 @@ def shards_on_surface(layout: Chart, faces: np.ndarray, thickness: float, densit
         n_all = np.int64(len(g_points))
         shared = np.isin(a * n_all + b, b * n_all + a)
         chart_edge = (a < n_chart_vertices) & (b < n_chart_vertices) & ~shared
+        if merged is not None:                          # a sewn point's neighbours: told in 3-D
+            sewn = chart_edge & (merged[a] | merged[b])
+            chart_edge &= ~sewn
+            mid = 0.5 * (g_points[a[sewn]] + g_points[b[sewn]])
+            out[sewn] = seam.on_segments(mid, rim_3d, seam.tolerance(g_points))
         if rim_xy is not None and chart_edge.any():
             mid = 0.5 * (uniq[a[chart_edge]] + uniq[b[chart_edge]])
             out[chart_edge] = shapely.dwithin(rim_xy, shapely.points(mid), tol)
@@ -105,7 +125,12 @@ def shards_on_surface(layout: Chart, faces: np.ndarray, thickness: float, densit
             out[other] = rim_beyond(a[other], b[other])
         return out
 
-    return cut_shards(g_points, g_normals, thickness, cap, owner, n_faces + extra_shards, rim_edge, density, solid)
+    exact = None                                        # cap triangles where the solid is exactly the prism
+    if solid is not None and solid.offset is not None:
+        surface = layout.surface
+        exact = solid.offset.exact(surface.vertices, layout.normals, surface.triangles, thickness)[cap_tri]
+    return cut_shards(g_points, g_normals, thickness, cap, owner, n_faces + extra_shards, rim_edge, density, solid,
+                      exact)
 
 
 def conform(faces: np.ndarray, outline: shapely.Polygon, tol: float) -> np.ndarray:
@@ -302,9 +327,18 @@ def _tol(layout: Chart) -> float:
     return 1e-9 * max(1.0, float(np.abs(layout.uv).max()))
 
 
+def _rim_edges(layout: Chart) -> np.ndarray:
+    """The mesh's rim edges, but those of a seam the chart was cut open along (glass, not rim)."""
+    rim = layout.surface.boundary_edges()
+    if layout.seam is not None:
+        n = len(layout.surface.vertices)
+        rim = rim[~np.isin(rim[:, 0] * n + rim[:, 1], layout.seam[:, 0] * n + layout.seam[:, 1])]
+    return rim
+
+
 def _rim_lines(layout: Chart):
     """The mesh rim inside the chart, as lines in uv (or None)."""
-    rim = layout.surface.boundary_edges()
+    rim = _rim_edges(layout)
     in_chart = np.zeros(len(layout.surface.vertices), bool)
     in_chart[layout.surface.triangles[layout.inside].ravel()] = True
     rim = rim[in_chart[rim[:, 0]] & in_chart[rim[:, 1]]]
@@ -318,7 +352,8 @@ def _rim_lines(layout: Chart):
 def _beyond(layout: Chart, uniq: np.ndarray, points: np.ndarray, normals: np.ndarray, first_shard: int):
     """Cap triangles of the surface outside the chart, one shard per connected piece.
 
-    Returns (cap, owner, all points, all normals, number of new shards, rim test of an edge (a, b) beyond).
+    Returns (cap, owner, all points, all normals, number of new shards, rim test of an edge (a, b) beyond,
+    mesh triangle of each cap triangle).
     Mesh vertices on the chart's edge keep their chart ids; points the chart's faces put on a chart-edge
     mesh edge are inserted into the outside triangle there, so both sides share the same vertices.
     """
@@ -345,7 +380,7 @@ def _beyond(layout: Chart, uniq: np.ndarray, points: np.ndarray, normals: np.nda
         owner_of_tri[piece] = first_shard + k
     n_new = len(pieces)
     chart_xy_tree = shapely.STRtree(shapely.points(uniq))
-    caps, owners = [], []
+    caps, owners, cap_tris = [], [], []
     tol = _tol(layout)
     for f in out_ids:
         corner = tris[f]
@@ -376,6 +411,7 @@ def _beyond(layout: Chart, uniq: np.ndarray, points: np.ndarray, normals: np.nda
             local = mapbox_earcut.triangulate_float64(plane, np.array([len(ring)], np.uint32)).astype(np.int64)
             caps.append(ccw(plane, local.reshape(-1, 3), ring[local].reshape(-1, 3)))
         owners.append(np.full(len(caps[-1]), owner_of_tri[f]))
+        cap_tris.append(np.full(len(caps[-1]), f))
     # the mesh rim beyond the chart: edges between two outside-or-chart-edge vertices on a rim mesh edge
     rim = surface.boundary_edges()
     rim_g = np.sort(gid_of[rim], axis=1)
@@ -386,7 +422,8 @@ def _beyond(layout: Chart, uniq: np.ndarray, points: np.ndarray, normals: np.nda
         lo, hi = np.minimum(a, b), np.maximum(a, b)
         return np.isin(lo * n_all + hi, rim_keys)
 
-    return np.concatenate(caps), np.concatenate(owners), all_points, all_normals, n_new, rim_test
+    return (np.concatenate(caps), np.concatenate(owners), all_points, all_normals, n_new, rim_test,
+            np.concatenate(cap_tris))
 
 
 def beyond_pieces(layout: Chart, adjacency=None) -> list[np.ndarray]:
