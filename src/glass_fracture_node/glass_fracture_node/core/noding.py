@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
-from .arrest import BoxTree, polar_boxes, segment_params
+from .arrest import polar_boxes, segment_params, self_overlaps
 
 
 def node(polylines: list[np.ndarray], origin: np.ndarray) -> np.ndarray:
@@ -29,9 +29,7 @@ def node(polylines: list[np.ndarray], origin: np.ndarray) -> np.ndarray:
     owner = np.repeat(np.arange(len(lengths)), lengths)
     seg = np.nonzero(owner[1:] == owner[:-1])[0]                  # segment s runs coords[s] -> coords[s + 1]
     p0, p1 = coords[seg], coords[seg + 1]
-    a, b = BoxTree(polar_boxes(p0, p1, np.asarray(origin, float))).query()
-    keep = a < b
-    a, b = a[keep], b[keep]
+    a, b = self_overlaps(polar_boxes(p0, p1, np.asarray(origin, float)))
     t, u = segment_params(p0[a], p1[a], p0[b], p1[b])
     hit = (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)
     a, b, t, u = a[hit], b[hit], t[hit], u[hit]
