@@ -17,7 +17,7 @@ import shapely
 
 from glass_fracture_node.core import arrest
 from glass_fracture_node.core.arrest import (BoxTree, Network, START_TOLERANCE, overlapping_pairs, polar_boxes,
-                                             segment_params)
+                                             segment_params, self_overlaps)
 from glass_fracture_node.core.noding import _shared
 from glass_fracture_node.core.walk import Walk
 
@@ -149,6 +149,30 @@ def test_coarse_box_pairs_are_the_tree_pairs(distinct):
     pairs = set(zip(a.tolist(), b.tolist()))
     assert pairs == set(zip(ta[keep].tolist(), tb[keep].tolist()))
     assert len(a) == len(pairs) > lines // 4
+
+
+@pytest.mark.parametrize("per_box", [64, 0])
+def test_angle_sweep_self_query_equals_the_tree(monkeypatch, per_box):
+    """The sweep in angle finds the tree's pairs, each once: across the wrap at +-pi, for segments through the
+    origin (every angle) and boxes that touch only at an edge; with no candidate budget the tree answers."""
+    monkeypatch.setattr(arrest, "SWEEP_PAIRS_PER_BOX", per_box)
+    rng = np.random.default_rng(11)
+    p0 = rng.uniform(-1, 1, (3000, 2))
+    p1 = p0 + rng.normal(0, 0.05, p0.shape)
+    p0[:10], p1[:10] = -p1[:10], p1[:10]                           # through the origin
+    p0[10:40] = [-0.5, 0.0]                                        # hugging the wrap at +-pi
+    p1[10:40] = [-0.6, 0.0] + rng.normal(0, 0.01, (30, 2))
+    boxes = polar_boxes(p0, p1, np.zeros(2))
+    boxes[40] = [0.1, 0.2, 0.3, 0.4]
+    boxes[41] = [0.3, 0.4, 0.5, 0.6]                               # touches box 40 at a corner
+    a, b = self_overlaps(boxes)
+    ta, tb = BoxTree(boxes).query()
+    keep = ta < tb
+    pairs = set(zip(a.tolist(), b.tolist()))
+    assert len(a) == len(pairs) and np.all(a < b)
+    assert pairs == set(zip(ta[keep].tolist(), tb[keep].tolist()))
+    assert (40, 41) in pairs and any(x < 10 for x, _ in pairs)
+    assert (boxes[10:40, 2] > np.pi).any() and sum(10 <= x and y < 40 for x, y in pairs) > 100     # across the wrap
 
 
 def test_small_box_query_in_numpy_equals_the_tree(monkeypatch):

@@ -195,18 +195,23 @@ def overlapping_pairs(boxes: np.ndarray, line: np.ndarray, distinct: bool = Fals
     if n == 0:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
     if n < GROUP_MIN_MEAN * (np.count_nonzero(line[1:] != line[:-1]) + 1):
-        a, b = BoxTree(boxes).query()
-        keep = (a < b) & (line[a] != line[b]) if distinct else a < b
-        return a[keep], b[keep]
+        a, b = self_overlaps(boxes)
+        if distinct:
+            keep = line[a] != line[b]
+            a, b = a[keep], b[keep]
+        return a, b
     new_line = np.r_[True, line[1:] != line[:-1]]
     line_start = np.maximum.accumulate(np.where(new_line, np.arange(n), 0))
     first = np.nonzero(new_line | ((np.arange(n) - line_start) % GROUP == 0))[0]   # first segment of each group
     size = np.diff(np.r_[first, n])
     coarse = np.stack([np.minimum.reduceat(boxes[:, 0], first), np.minimum.reduceat(boxes[:, 1], first),
                        np.maximum.reduceat(boxes[:, 2], first), np.maximum.reduceat(boxes[:, 3], first)], axis=1)
-    ga, gb = BoxTree(coarse).query()
-    keep = (ga < gb) & (line[first[ga]] != line[first[gb]]) if distinct else ga <= gb
-    ga, gb = ga[keep], gb[keep]
+    ga, gb = self_overlaps(coarse)
+    if distinct:
+        keep = line[first[ga]] != line[first[gb]]
+        ga, gb = ga[keep], gb[keep]
+    else:                                                        # a group with itself too
+        ga, gb = np.r_[ga, np.arange(len(first))], np.r_[gb, np.arange(len(first))]
     count = size[ga] * size[gb]
     k = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
     ga, gb = np.repeat(ga, count), np.repeat(gb, count)
