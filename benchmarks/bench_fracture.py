@@ -35,15 +35,17 @@ from glass_fracture_node.core import load_materials, run
 from glass_fracture_node.launching import ros2_run, stop
 from glass_fracture_node.node import SHARDS_QOS
 
-#: The once-slow cases of issue #6, each held to an ordinary pattern of about its shard count (issue #6:
-#: at most SLOW_TARGET_RATIO times its core time): name -> (contact point (m) or None for the default,
-#: overrides, the ordinary pattern's name in ORDINARY).
+#: The once-slow cases of issue #6, each held to an ordinary pattern (a central impact) with about the same
+#: number of shards, within 5 % (issue #6: at most SLOW_TARGET_RATIO times its core time): name -> (contact
+#: point (m) or None for the default, overrides, the ordinary pattern's name in ORDINARY).
 SLOW_CASES = {
-    "2000 radials x 0": (None, {"radials": 2000, "concentrics": 0}, "ordinary 150 x 37"),
-    "impact on the outline": ((0.5, 0.1), {}, "ordinary default"),
-    "impact on a corner": ((0.5, 0.5), {}, "ordinary default"),
+    "2000 radials x 0": (None, {"radials": 2000, "concentrics": 0}, "ordinary 70 x 28"),
+    "impact on the outline": ((0.5, 0.1), {}, "ordinary 9 x 5"),
+    "impact on a corner": ((0.5, 0.5), {}, "ordinary 6 x 3"),
 }
-ORDINARY = {"ordinary 150 x 37": (None, {"radials": 150, "concentrics": 37}), "ordinary default": (None, {})}
+ORDINARY = {"ordinary 70 x 28": (None, {"radials": 70, "concentrics": 28}),
+            "ordinary 9 x 5": (None, {"radials": 9, "concentrics": 5}),
+            "ordinary 6 x 3": (None, {"radials": 6, "concentrics": 3})}
 SLOW_TARGET_RATIO = 2.0
 #: (radials, concentrics) giving about 300 and 1,300 shards on the 1 m pane, for the curved comparison.
 CURVED_PATTERNS = [(20, 10), (50, 25)]
@@ -147,6 +149,9 @@ def slow_cases(repeats: int):
 
         print(f"[bench] slow case {name}: {said(slow)} vs {reference}: {said(ordinary)}, ratio "
               f"{slow[0] / ordinary[0]:.2f}, CPU ratio {slow[1] / ordinary[1]:.2f}", flush=True)
+        if abs(ordinary[2] - slow[2]) > 0.05 * slow[2]:
+            print(f"[bench] warning: {reference} has {ordinary[2]} shards, not about {slow[2]}: the ratio is not "
+                  "the one issue #6 asks for", flush=True)
     return rows
 
 
