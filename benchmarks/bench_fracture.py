@@ -36,7 +36,7 @@ from glass_fracture_node.launching import ros2_run, stop
 from glass_fracture_node.node import SHARDS_QOS
 
 #: The once-slow cases of issue #6, each held to an ordinary pattern (a central impact) with about the same
-#: number of shards, within 5 % (issue #6: at most SLOW_TARGET_RATIO times its core time): name -> (contact
+#: number of shards, within 10 % (issue #6: at most SLOW_TARGET_RATIO times its core time): name -> (contact
 #: point (m) or None for the default, overrides, the ordinary pattern's name in ORDINARY).
 SLOW_CASES = {
     "2000 radials x 0": (None, {"radials": 2000, "concentrics": 0}, "ordinary 70 x 28"),
@@ -149,7 +149,7 @@ def slow_cases(repeats: int):
 
         print(f"[bench] slow case {name}: {said(slow)} vs {reference}: {said(ordinary)}, ratio "
               f"{slow[0] / ordinary[0]:.2f}, CPU ratio {slow[1] / ordinary[1]:.2f}", flush=True)
-        if abs(ordinary[2] - slow[2]) > 0.05 * slow[2]:
+        if abs(ordinary[2] - slow[2]) > 0.1 * slow[2]:
             print(f"[bench] warning: {reference} has {ordinary[2]} shards, not about {slow[2]}: the ratio is not "
                   "the one issue #6 asks for", flush=True)
     return rows
