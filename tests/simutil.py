@@ -43,6 +43,18 @@ def scene_dict(**changes) -> dict:
     return data
 
 
+def add_pane(data: dict, pane_id: str, position, ball: tuple[str, list] | None = None) -> None:
+    """A copy of the scene's first pane at ``position`` (m, upright as the first), and a copy of its ball named
+    ``ball[0]`` starting at ``ball[1]`` (m) to strike it."""
+    pane = copy.deepcopy(data["panes"][0])
+    pane.update(id=pane_id, pose={"position": list(position), "rpy": [1.5707963267948966, 0.0, 0.0]})
+    data["panes"].append(pane)
+    if ball is not None:
+        impactor = copy.deepcopy(data["impactors"][0])
+        impactor.update(id=ball[0], pose={"position": list(ball[1])})
+        data["impactors"].append(impactor)
+
+
 def make_world(data=None, **kw) -> World:
     return World(parse_scene(data or scene_dict(), "test", MATERIALS), MATERIALS, **kw)
 

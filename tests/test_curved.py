@@ -378,6 +378,24 @@ def points_in_solid(solid, thickness: float, rng: np.random.Generator, k: int) -
     return points[np.abs(winding(points, v, solid.triangles) - 1.0) < 1e-6]   # (drop those out through the rim)
 
 
+def _run_capturing_cut(contact):
+    """The contact's shards and the arguments the curved path gave ``cut_shards`` (the cells it cut)."""
+    from glass_fracture_node.core import curved_shards
+    captured = {}
+    real = curved_shards.cut_shards
+
+    def spy(*args):
+        captured["args"] = args
+        return real(*args)
+
+    curved_shards.cut_shards = spy
+    try:
+        shards = run(contact, FEW).shards
+    finally:
+        curved_shards.cut_shards = real
+    return shards, captured["args"]
+
+
 @pytest.mark.parametrize("fixture", ["cut_results", "manifold_results"])
 @pytest.mark.parametrize("name", list(SHAPES))
 def test_cut_shards_are_closed_manifolds_that_fill_the_solid(request, fixture, name):
@@ -440,23 +458,11 @@ def test_the_cut_of_a_surface_pane_is_its_prisms(results, name, sliver):
     centroid by under 0.1 um; the cylinder's rim walls are flat.)
     """
     from glass_fracture_node.core.cut import cut
-    from glass_fracture_node.core import curved_shards as curved
     from glass_fracture_node.core.solid import offset_solid
     result = results[name]
     chart = result.layout.chart
-    captured = {}
-    real = curved.cut_shards
-
-    def spy(*args):
-        captured["args"] = args
-        return real(*args)
-
-    curved.cut_shards = spy
-    try:
-        prisms = run(shape_contact(name), FEW).shards
-    finally:
-        curved.cut_shards = real
-    points, normals, h, cap, owner, n, rim_edge, density, _solid, _exact = captured["args"]
+    prisms, args = _run_capturing_cut(shape_contact(name))
+    points, normals, h, cap, owner, n, rim_edge, density, _solid, _exact = args
     solid = offset_solid(chart.surface.vertices, chart.normals, chart.surface.triangles, h)
     shards = cut(solid, points, normals, h, cap, owner, n, rim_edge, density)
     assert len(shards) == len(prisms)
@@ -500,7 +506,6 @@ def test_the_prisms_used_for_a_solid_are_its_manifold3d_cut(name):
     manifold3d cuts from it (equal volumes and centroids, an empty difference either way). The impact lies
     inside a mesh triangle (a vertex inserted there keeps the triangle's faces); the windshield's twisted
     rim walls and the globe's are cut."""
-    from glass_fracture_node.core import curved_shards as curved
     from glass_fracture_node.core.cut import cut
     _make, _h, material, xy, point = SHAPES[name]
     mid, h, solid = thin_solid(*thin_solid_of(name), name)
@@ -512,19 +517,8 @@ def test_the_prisms_used_for_a_solid_are_its_manifold3d_cut(name):
     contact = CurvedContact(CurvedPane(mid, h, LIBRARY.get_preset(material), id=name, solid=solid),
                             p + 0.5 * h * n / np.linalg.norm(n), -8.0 * n, impactor_mass=0.2, impactor_radius=0.02,
                             seed=5)
-    captured = {}
-    real = curved.cut_shards
-
-    def spy(*args):
-        captured["args"] = args
-        return real(*args)
-
-    curved.cut_shards = spy
-    try:
-        shards = run(contact, FEW).shards
-    finally:
-        curved.cut_shards = real
-    points, normals, h, cap, owner, count, rim_edge, density, solid, exact = captured["args"]
+    shards, args = _run_capturing_cut(contact)
+    points, normals, h, cap, owner, count, rim_edge, density, solid, exact = args
     prism = np.ones(count, bool)
     prism[owner[~exact]] = False
     assert prism.sum() >= count // 2

@@ -10,14 +10,13 @@ import numpy as np
 import pytest
 
 from glass_fracture_node.core.curved import CurvedContact, CurvedPane
-from glass_fracture_node.core.glass_type import GlassType
 from glass_fracture_node.core.model import Contact, Pane
 from glass_fracture_node.core.pipeline import run
 from glass_fracture_node.core.surface import cylinder_section, sphere_globe, windshield
 
 from conftest import square
 from test_curved_types import BREAKS, LIBRARY, R_SIDE, all_closed, cylinder_geodesic, nearest
-from test_glass_types import cumulative_exponent, ks_exponential, ks_two
+from test_glass_types import assert_exponential_areas, cumulative_exponent, ks_two
 
 H = 0.006                                            # m: the flat annealed tests' 6 mm pane, struck by a baseball
 BALL_MASS, BALL_RADIUS = 0.145, 0.0366
@@ -146,15 +145,9 @@ def chem_panes():
 def test_curved_chemically_strengthened_fragments_are_exponential(chem_panes, name, speed):
     """Dawara & Viswanathan (2026): the cumulative fragment-area distribution is exponential (areas on the glass)."""
     result = chem_panes[name, speed]
-    assert result.parameters.glass_type == GlassType.CHEMICALLY_STRENGTHENED
     assert not any("radial pattern used" in note or "only roughly" in note for note in result.notes)
     assert len(result.pattern.polylines) == 0                       # fragments, not a radial star
-    area = result.shards.area
-    x = area / area.mean()
-    assert len(x) > 500
-    assert ks_exponential(x) < 1.63 / math.sqrt(len(x))              # KS test at the 1 % level
-    assert 0.85 < x.std() < 1.15                                     # an exponential's CV is 1
-    assert area.mean() == pytest.approx(result.parameters["fragment_area"], rel=0.15)
+    assert_exponential_areas(result)
 
 
 @pytest.mark.parametrize("name", ["cylinder", "doubly curved"])

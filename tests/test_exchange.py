@@ -3,7 +3,6 @@ process, messages as the nodes send them), baked, checked by each format's own v
 
 from __future__ import annotations
 
-import copy
 import json
 import pathlib
 import re
@@ -33,7 +32,7 @@ from glass_sim_node.recording import TOPICS, BagRecorder
 
 from conftest import ROOT, fresh_domain
 from rosutil import ros_context, spin_until
-from simutil import LIBRARY, make_world, scene_dict
+from simutil import LIBRARY, add_pane, make_world, scene_dict
 
 VALIDATOR = ROOT / "tools" / "gltf_validate.js"
 TOLERANCE = 1e-5          # m
@@ -45,17 +44,10 @@ PANES = ("window", "side")
 def two_panes() -> dict:
     """The test scene plus a second pane 1.5 m along x, struck by a second ball later (two contacts)."""
     data = scene_dict(**{"world.duration": DURATION})
-    side = copy.deepcopy(data["panes"][0])
-    side.update(id="side", pose={"position": [1.5, 0.0, 1.0], "rpy": [1.5707963267948966, 0.0, 0.0]})
-    ball = copy.deepcopy(data["impactors"][0])
-    ball.update(id="ball2", pose={"position": [1.47, -1.5, 0.98]})
-    data["panes"].append(side)
-    data["impactors"].append(ball)
+    add_pane(data, "side", [1.5, 0.0, 1.0], ("ball2", [1.47, -1.5, 0.98]))
     # bodies no shard touches, which only /scene describes: a pane never struck, a capsule flying past it,
     # a static box
-    spare = copy.deepcopy(data["panes"][0])
-    spare.update(id="spare", pose={"position": [-2.0, 0.0, 1.0], "rpy": [1.5707963267948966, 0.0, 0.0]})
-    data["panes"].append(spare)
+    add_pane(data, "spare", [-2.0, 0.0, 1.0])
     data["impactors"].append({"id": "rod", "shape": "capsule", "mass": 0.5, "radius": 0.03, "length": 0.2,
                               "pose": {"position": [-4.0, -1.0, 1.0], "rpy": [0.3, 0.0, 0.0]},
                               "velocity": [0.0, 1.0, 0.0]})

@@ -288,7 +288,11 @@ def chem_runs(materials):
 @pytest.mark.parametrize("speed", [1.0, 3.0, 6.0])
 def test_chemically_strengthened_fragments_are_exponential(chem_runs, speed):
     """Dawara & Viswanathan (2026): the cumulative fragment-area distribution is exponential."""
-    result = chem_runs[speed]
+    assert_exponential_areas(chem_runs[speed])
+
+
+def assert_exponential_areas(result):
+    """A chemically strengthened result's fragment areas: exponential, of the mean its parameters give."""
     assert result.parameters.glass_type == GlassType.CHEMICALLY_STRENGTHENED
     area = result.shards.area
     x = area / area.mean()

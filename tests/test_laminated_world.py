@@ -13,7 +13,7 @@ from glass_sim_node.convert import laminate_from_msg
 from glass_sim_node.world import ShardSet
 from glass_fracture_msgs_py.msg import ShardArray
 
-from simutil import core_shards, make_world, run_until_contact, scene_dict
+from simutil import add_pane, core_shards, make_world, run_until_contact, scene_dict
 
 OVERRIDES = {"radials": 8, "concentrics": 2, "force_falloff": 0.02}
 THICKNESS = 0.00676                      # m: 2 x 3 mm glass + 0.76 mm PVB (the `laminated` preset's make-up)
@@ -208,12 +208,7 @@ def test_overloaded_joints_tear_and_release_their_shards():
 
 def test_two_laminated_panes_hang_on_sheets_of_their_own():
     data = scene_dict(**{"panes.0.material": "laminated", "panes.0.thickness": THICKNESS, "panes.0.framed": True})
-    second = copy.deepcopy(data["panes"][0])
-    second.update(id="second", pose={"position": [2.0, 0, 1.0], "rpy": [1.5707963267948966, 0, 0]})
-    ball = copy.deepcopy(data["impactors"][0])
-    ball.update(id="ball2", pose={"position": [2.02, -1.3, 1.01]})
-    data["panes"].append(second)
-    data["impactors"].append(ball)
+    add_pane(data, "second", [2.0, 0, 1.0], ("ball2", [2.02, -1.3, 1.01]))
     world = make_world(data)
     reports = []
     while len(reports) < 2 and world.time < 3.0:

@@ -1,31 +1,22 @@
 """Pre-fracture with both nodes as processes over DDS: the forecast's answer on the wire, and a fracture node that
 dies once it has answered."""
 
-import pytest
 from glass_fracture_msgs_py.msg import ContactEvent, ShardArray
 
 from glass_fracture_node.launching import stop
 from glass_fracture_node.node import SHARDS_QOS
 
-from conftest import fresh_domain
-from rosutil import ros_context, spin_until
+import test_sim_process
+from rosutil import spin_until
 from simutil import scene_dict
-from test_sim_process import Rig, wait_subscribed
+from test_sim_process import wait_subscribed
+
+rig = test_sim_process.rig            # the fixture: both nodes as processes, a client node hearing events
 
 #: the ball 1.8 s of flight from the pane (18 m at 10 m/s, lobbed to arrive at its height), inside the sim's 2 s
 #: forecast horizon: time for the forecast's answer in real time on a busy machine
 FAR = {"impactors.0.pose": {"position": [0.02, -18.0, 1.01]}, "impactors.0.velocity": [0, 10, 8.83]}
 
-
-@pytest.fixture
-def rig(tmp_path):
-    domain = fresh_domain()
-    with ros_context(domain) as (context, executor):
-        r = Rig(tmp_path, domain, context, executor)
-        try:
-            yield r
-        finally:
-            r.close()
 
 
 def _listen(rig):

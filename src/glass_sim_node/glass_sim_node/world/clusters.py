@@ -100,7 +100,7 @@ class Clusters:
                 and len(release) == len(shards.mass) >= self.cluster_min_shards and bool(np.any(release > 0)))
 
     # -- the swap -----------------------------------------------------------------------------------
-    def _swap_clusters(self, contact, shards, pane, imp, transfer, available: float, pane_energy: float):
+    def _swap_clusters(self, contact, shards, pane, imp, transfer, available: float, pane_energy: float, layout):
         p, c = pybullet, self.client
         n = len(shards.mass)
         self._contact_breaking(CONTACT_BREAKING)
@@ -108,7 +108,7 @@ class Clusters:
         rot, origin = pane.rotation, pane.spec.pose.position
         mass = np.asarray(shards.mass, float)
         centroid = np.asarray(shards.centroid, float)
-        moments, axes = principal_frame(shards.inertia)
+        moments, axes = layout.moments, layout.axes
         half = self._fragment_boxes(shards, mass, moments, axes, centroid)
         labels = geometry.grid_labels(centroid[:, :2], transfer.weights >= geometry.FREE_WEIGHT,
                                       float(self.cluster_size))

@@ -41,7 +41,7 @@ from glass_fracture_api.forecast import NORMAL_TOLERANCE, POINT_TOLERANCE, VELOC
 from .. import laminate
 from ..scene import ImpactorSpec
 from .records import Contact, ShardSet
-from .swap import edge_shards, outline_hulls
+from .swap import ShardLayout, shard_layout
 
 #: Bullet's default collision group, that of every moving shard (world/rest.py's MOVING_GROUP)
 MOVING_GROUP = 1
@@ -63,9 +63,7 @@ class Forecast:
     bodies: list = dataclasses.field(default_factory=list)   # parked body per shard (None: not built, or taken)
     hulls: list = dataclasses.field(default_factory=list)    # their collision hull vertices (body frame, m)
     built: int = 0                # bodies built so far (the next shard to park)
-    frames: tuple | None = None   # Swap._shard_frames of the shards
-    outlines: object = None       # swap.outline_hulls and swap.edge_shards of the shards, made ahead
-    edges: np.ndarray | None = None
+    layout: ShardLayout | None = None   # what the swap reads of the shards, made ahead
     void: str = ""                # why the forecast no longer holds ('' while it does)
     # the node's bookkeeping: the request, its futures, when to repeat it and when the answer came (time.monotonic
     # s), whether the answer was taken up
@@ -241,8 +239,7 @@ class Parked:
         if f.void or not pane.intact or self._clustering(shards, found, pane) or n == 0:
             f.bodies, f.hulls, f.built = [], [], 0
             return False
-        f.frames = self._shard_frames(pane, shards)
-        f.outlines, f.edges = outline_hulls(shards), edge_shards(shards)
+        f.layout = shard_layout(pane, shards)
         f.bodies, f.hulls, f.built = [None] * n, [None] * n, 0
         return True
 
@@ -263,7 +260,7 @@ class Parked:
                 continue
             pane = self._pane(f.contact.pane)
             dynamics = self._shard_dynamics(self._material(pane.spec))
-            _, axes, _, orientations, positions = f.frames
+            axes, orientations, positions = f.layout.axes, f.layout.orientations, f.layout.positions
             while f.built < len(f.bodies) and time.monotonic() < deadline:
                 i = f.built
                 shape, hull = self._shard_shape(pane, f.shards, i, axes[i])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from typing import NamedTuple
 
 import numpy as np
 import pybullet
@@ -55,8 +56,8 @@ class Swap:
         bodies = []
         # who is touched: shards whose outline comes within the contact patch
         impact = shapely.Point(contact.point_pane[0], contact.point_pane[1])
-        hulls = parked.outlines if parked is not None and parked.outlines is not None else outline_hulls(shards)
-        touched = shapely.dwithin(hulls, impact, contact.radius)
+        layout = parked.layout if parked is not None and parked.layout is not None else shard_layout(pane, shards)
+        touched = shapely.dwithin(layout.outlines, impact, contact.radius)
         distances = np.linalg.norm(shards.centroid[:, :2] - contact.point_pane[:2], axis=1)
         if pane.spec.mesh is not None:
             touched, distances = _curved_touch(shards, contact)
@@ -67,16 +68,15 @@ class Swap:
         if self._clustering(shards, found, pane):       # diced panes of thousands of fragments (world/clusters.py)
             if parked is not None:
                 self.discard(parked)
-            return self._swap_clusters(contact, shards, pane, imp, transfer, available, pane_energy)
+            return self._swap_clusters(contact, shards, pane, imp, transfer, available, pane_energy, layout)
         if len(found):          # a laminated sheet: the tight threshold before its bodies (world/clusters.py)
             self._contact_breaking(CONTACT_BREAKING)
         held = 0
         hull_vertices = []
-        frames = parked.frames if parked is not None and parked.frames is not None else self._shard_frames(pane, shards)
-        moments, axes, world_rots, orientations, positions = frames
+        moments, axes, world_rots = layout.moments, layout.axes, layout.world_rots
+        orientations, positions = layout.orientations, layout.positions
         speeds = np.linalg.norm(transfer.shard_velocities, axis=1)
         release = shards.release_time if shards.release_time is not None and len(shards.release_time) == n else None
-        edges = parked.edges if parked is not None and parked.edges is not None else edge_shards(shards)
         for i in range(n):
             mass = float(shards.mass[i])
             body, hull = parked.take(i) if parked is not None else (None, None)
@@ -98,7 +98,7 @@ class Swap:
                                        transfer.shard_velocities[i].copy()))
                 p.changeDynamics(body, -1, mass=0.0, physicsClientId=c)
                 p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
-            if pane.spec.framed and speeds[i] < self.hold_release_speed and edges[i]:
+            if pane.spec.framed and speeds[i] < self.hold_release_speed and layout.edges[i]:
                 self._hold(body, positions[i], world_rots[i], mass)
                 held += 1
             bodies.append(body)
@@ -113,16 +113,6 @@ class Swap:
         return SwapReport(shards.contact_id, n, held, transfer, measured_given, measured_kept, available,
                           pane_energy, self.energy(), bonds)
 
-
-    @staticmethod
-    def _shard_frames(pane, shards: ShardSet):
-        """(principal moments (n, 3) kg m^2, principal axes (n, 3, 3) pane frame, their world rotations, body
-        orientations (n lists xyzw), body positions (n, 3) m world) of the shards of ``pane``."""
-        rot, origin = pane.rotation, pane.spec.pose.position
-        moments, axes = principal_frame(shards.inertia)
-        world_rots = rot @ axes
-        orientations = matrix_quaternion(world_rots).reshape(len(shards.mass), 4).tolist()
-        return moments, axes, world_rots, orientations, shards.centroid @ rot.T + origin
 
     def _shard_shape(self, pane, shards: ShardSet, i: int, axes: np.ndarray) -> tuple[int, np.ndarray]:
         """Shard ``i``'s collision shape on its principal ``axes`` and its hull vertices (body frame, m)."""
@@ -179,17 +169,32 @@ class Swap:
 
 
 
-def outline_hulls(shards: ShardSet) -> np.ndarray:
-    """The convex hull of each shard's outline in the pane plane (shapely polygons)."""
+class ShardLayout(NamedTuple):
+    """What the swap reads of a pane's shards before it builds their bodies (made ahead for a forecast)."""
+
+    outlines: np.ndarray      # (n,) shapely polygons: the convex hull of each shard's outline in the pane plane
+    edges: np.ndarray         # (n,) bool: shards with a face on the pane's edge (a frame can hold them)
+    moments: np.ndarray       # (n, 3) kg m^2: principal moments of inertia
+    axes: np.ndarray          # (n, 3, 3): principal axes, pane frame
+    world_rots: np.ndarray    # (n, 3, 3): the same axes in the world frame
+    orientations: list        # n body orientations (xyzw lists)
+    positions: np.ndarray     # (n, 3) m, world: body positions (the centroids)
+
+
+def shard_layout(pane, shards: ShardSet) -> ShardLayout:
+    """The :class:`ShardLayout` of the shards of ``pane``."""
     n = len(shards.meshes)
     counts = [len(m[0]) for m in shards.meshes]
     xy = np.concatenate([m[0][:, :2] for m in shards.meshes]).astype(np.float64)
-    return shapely.convex_hull(shapely.multipoints(xy, indices=np.repeat(np.arange(n), counts)))
-
-
-def edge_shards(shards: ShardSet) -> np.ndarray:
-    """(n,) bool: shards with a face on the pane's edge (a frame can hold them)."""
-    return np.array([bool(np.any(m[2] == FaceKind.EDGE)) for m in shards.meshes])
+    outlines = shapely.convex_hull(shapely.multipoints(xy, indices=np.repeat(np.arange(n), counts)))
+    kinds = np.concatenate([m[2] for m in shards.meshes])
+    starts = np.r_[0, np.cumsum([len(m[2]) for m in shards.meshes])[:-1]]
+    edges = np.logical_or.reduceat(kinds == FaceKind.EDGE, starts) if len(kinds) else np.zeros(n, bool)
+    rot, origin = pane.rotation, pane.spec.pose.position
+    moments, axes = principal_frame(shards.inertia)
+    world_rots = rot @ axes
+    orientations = matrix_quaternion(world_rots).reshape(n, 4).tolist()
+    return ShardLayout(outlines, edges, moments, axes, world_rots, orientations, shards.centroid @ rot.T + origin)
 
 
 def _curved_touch(shards: ShardSet, contact: Contact) -> tuple[np.ndarray, np.ndarray]:
