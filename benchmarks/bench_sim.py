@@ -1,11 +1,17 @@
-"""Simulation benchmark, for the reference patterns (20 x 10, 50 x 25, 100 x 50) on the demo window.
+"""Simulation benchmark, for the reference patterns (20 x 10, 50 x 25, 100 x 50) and the issue's own shard counts
+(about 300 and 1,200 shards: ISSUE_WINDOWS) on the demo window.
 
 1. In one process and one run: per-step wall time of bare pybullet stepping the shards
    (``stepSimulation``) against the node's own step (``SimNode.tick``: swept contacts, sleep checks,
    /clock, shard_poses at 60 Hz), alternating step by step over the same falling shards; the ratio is
    the node's overhead (target <= 1.10), and dt / step time the real-time factor (targets >= 1.0 at
-   300 shards, >= 0.3 at 1,200). Then the pile 2 s after the break: one node step's cost as a share of
-   dt (target <= 10 %). The in-process latency is fracture (with the convex pieces) plus swap.
+   300 shards, >= 0.3 at 1,200: the windows of ISSUE_WINDOWS, each over the first 2 s after the break, the
+   fall and the landing). Then the pile 2 s after the break: one node step's cost as a share of dt (target
+   <= 10 %). The in-process latency is fracture (with the convex pieces) plus swap. The reference patterns
+   break the demo window into 666, 1,875 and some 6,000 shards (the comminution zone's chips included), so
+   the issue's counts get windows of their own: the pattern of ``radials`` r and ``concentrics`` r // 2 or
+   r // 2 + 1 whose shard count on the demo's contact comes nearest to the count (``--find-windows`` searches
+   again and prints them; the run warns when a window's count drifts beyond WINDOW_DRIFT of its target).
 2. Both nodes as processes, the sim in real-time mode: the shard_poses rate a subscriber in this
    process actually receives, and the latency from the contact to the shards moving in the world (the end
    of their first step), with the sim's stages: sent (contact found -> ContactEvent out), answered (-> its
@@ -53,8 +59,59 @@ from glass_sim_node.node import SimNode
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 #: s of sim time after the break when the pile's step cost is measured, and how many steps
 REST_AFTER, REST_STEPS = 2.0, 48
+#: the issue's shard counts and the patterns (radials, concentrics) that break the demo window into about as many
+#: (--find-windows: 297 and 1,202 shards today), with the issue's real-time factor target at each
+ISSUE_WINDOWS = {300: ((9, 5), 1.0), 1200: ((33, 16), 0.3)}
+#: share a window's shard count may drift from its target before the run warns
+WINDOW_DRIFT = 0.10
+#: share of a step the pile may take REST_AFTER s after the break (the issue's target)
+PILE_TARGET = 0.10
 sys.path.insert(0, str(ROOT / "benchmarks"))
 from bench_fracture import machine  # noqa: E402
+
+
+def demo_contact():
+    """The demo's first contact (its baseball on the window), from a world of its own."""
+    from glass_sim_node.materials import world_materials
+    from glass_sim_node.scene import load_scene
+    from glass_sim_node.world import World
+
+    materials = world_materials(load_materials())
+    world = World(load_scene(ROOT / "config" / "scenes" / "demo.yaml", materials), materials)
+    try:
+        while not (contacts := world.step()):
+            pass
+        return contacts[0]
+    finally:
+        world.close()
+
+
+def shard_count(contact, radials: int, concentrics: int, library) -> int:
+    """Shards the fracture node makes of the demo's contact with this pattern."""
+    msg = fracture_contact(contact_to_msg(contact, int(contact.index) + 1, 7),
+                           {"radials": radials, "concentrics": concentrics}, library)
+    return len(msg.mass)
+
+
+def find_window(target: int, contact=None, library=None) -> tuple[int, int, int]:
+    """(radials, concentrics, shards): the pattern with r radials and r // 2 or r // 2 + 1 concentrics whose shard
+    count on the demo's contact comes nearest to ``target``; r by bisection (the count grows with r)."""
+    contact = contact if contact is not None else demo_contact()
+    library = library if library is not None else load_materials()
+    low, high = 3, 200
+    while high - low > 1:
+        mid = (low + high) // 2
+        if shard_count(contact, mid, mid // 2, library) < target:
+            low = mid
+        else:
+            high = mid
+    best = None
+    for r in (low, high):
+        for c in sorted({max(1, r // 2), r // 2 + 1}):
+            n = shard_count(contact, r, c, library)
+            if best is None or abs(n - target) < abs(best[2] - target):
+                best = (r, c, n)
+    return best
 
 
 def overhead(radials: int, concentrics: int, sim_seconds: float):
@@ -266,8 +323,14 @@ def laminated(size: float = 0.2, seconds: float = 0.5, breaking_threshold: float
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", default="out/benchmark_sim.md")
-    parser.add_argument("--patterns", default="20x10,50x25,100x50",
-                        help="radials x concentrics to run, comma separated (default: all three)")
+    windows = ",".join(f"{r}x{c}" for (r, c), _ in ISSUE_WINDOWS.values())
+    parser.add_argument("--patterns", default=f"{windows},20x10,50x25,100x50",
+                        help="radials x concentrics to run, comma separated (default: the issue's windows "
+                             f"{windows} and the three reference patterns)")
+    parser.add_argument("--find-windows", action="store_true",
+                        help="search the patterns nearest the issue's shard counts, print them and stop")
+    parser.add_argument("--processes", choices=("on", "off"), default="on",
+                        help="the two-process runs (delivered rate, latency) for every pattern (default: on)")
     parser.add_argument("--tempered", type=float, default=2.0, metavar="SECONDS",
                         help="s after the break of the 16,000-fragment tempered pane to step (0 = skip it)")
     parser.add_argument("--lead", type=float, default=1.9, metavar="SECONDS",
@@ -275,26 +338,43 @@ def main() -> int:
     parser.add_argument("--laminated", choices=("on", "off", "only"), default="on",
                         help="the laminated tempered pane's case (default: on, after the others)")
     args = parser.parse_args()
+    if args.find_windows:
+        contact, library = demo_contact(), load_materials()
+        for target in ISSUE_WINDOWS:
+            r, c, n = find_window(target, contact, library)
+            print(f"[bench] about {target} shards: {r} x {c} ({n} shards)", flush=True)
+        return 0
     patterns = [tuple(int(n) for n in item.split("x")) for item in args.patterns.split(",")]
+    targets = {pattern: (count, rtf) for count, (pattern, rtf) in ISSUE_WINDOWS.items()}
     if args.laminated == "only":
         patterns, args.tempered = [], 0.0
     out = pathlib.Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     domain = int(os.environ.get("ROS_DOMAIN_ID", "57"))
     print(f"[bench] machine: {machine()}", flush=True)
-    rows = []
+    rows, verdicts = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for radials, concentrics in patterns:
-            seconds = {20: 2.0, 50: 1.0, 100: 0.4}.get(radials, 0.4)
+            # the issue's windows over the fall and the landing; the large reference patterns over less
+            seconds = 2.0 if (radials, concentrics) in targets else {20: 2.0, 50: 1.0, 100: 0.4}.get(radials, 0.4)
             shards, bare, tick, swap_s, dt, rest, resting, parts = overhead(radials, concentrics, seconds)
+            if (radials, concentrics) in targets:
+                count, rtf = targets[radials, concentrics]
+                verdicts.append(f"{radials} x {concentrics} ({shards} shards, the issue's {count}): real-time factor "
+                                f"{dt / tick:.2f} over the first {seconds:g} s (target >= {rtf:g}), pile at "
+                                f"{REST_AFTER:g} s {100 * rest / dt:.0f} % of a step "
+                                f"(target <= {100 * PILE_TARGET:g} %)")
+                if abs(shards - count) > WINDOW_DRIFT * count:
+                    print(f"[bench] WARNING: {radials} x {concentrics} breaks the demo window into {shards} shards, "
+                          f"not about {count}: run --find-windows and update ISSUE_WINDOWS", flush=True)
             print(f"[bench] {radials} x {concentrics}: {shards} shards, bare {1000 * bare:.2f} ms/step, "
                   f"node {1000 * tick:.2f} ms/step, ratio {tick / bare:.3f}, real-time factor {dt / tick:.2f}, "
                   f"contact -> shards moving (in process) {1000 * swap_s:.0f} ms ("
                   + ", ".join(f"{k} {1000 * v:.0f}" for k, v in parts.items()) + " ms), "
                   f"pile at {REST_AFTER:g} s {1000 * rest:.2f} ms/step = {100 * rest / dt:.1f} % of a step "
                   f"({100 * resting:.0f} % resting)", flush=True)
-            runs = {}
-            for forecast in (True, False):
+            runs = {True: (float("nan"), float("nan"), {}), False: (float("nan"), float("nan"), {})}
+            for forecast in ((True, False) if args.processes == "on" else ()):
                 rate, latency, _, stages, fracture, parked = delivered(radials, concentrics, domain, pathlib.Path(tmp),
                                                                        forecast=forecast, lead=args.lead)
                 runs[forecast] = (rate, latency, stages)
@@ -306,7 +386,8 @@ def main() -> int:
             rate, latency, stages = runs[True]
             rows.append((radials, concentrics, shards, bare, tick, dt, rate, latency, swap_s, rest, stages,
                          runs[False][1], runs[False][2]))
-    lines = [f"Machine: {machine()}. Physics 240 Hz; the first 2 s / 1 s / 0.4 s after the break; "
+    lines = [f"Machine: {machine()}. Physics 240 Hz; the first 2 s (the issue's windows and 20 x 10) / 1 s / 0.4 s "
+             "after the break; "
              "medians over single steps taken in ABBA order (bare, node, node, bare, ...); the pile "
              f"{REST_AFTER:g} s after the break: median of {REST_STEPS} node steps.", "",
              "| pattern | shards | bare pybullet ms/step | node ms/step | overhead ratio | real-time factor "
@@ -318,7 +399,7 @@ def main() -> int:
         lines.append(f"| {radials} x {concentrics} | {shards} | {1000 * bare:.2f} | {1000 * tick:.2f} | "
                      f"{tick / bare:.3f} | {dt / tick:.2f} | {100 * rest / dt:.1f} % | {1000 * swap_s:.0f} | "
                      f"{rate:.1f} Hz | {1000 * latency:.0f} | {1000 * plain:.0f} |")
-    for label, column in (("forecast (pre-fracture)", 10), ("forecast off", 12)):
+    for label, column in (("forecast (pre-fracture)", 10), ("forecast off", 12)) if args.processes == "on" else ():
         lines += ["", f"Two processes, {label}, contact -> shards moving, per stage (ms): "
                   + "; ".join(f"{row[2]} shards: " + ", ".join(f"{k} {1000 * v:.0f}" for k, v in row[column].items())
                               for row in rows)]
@@ -346,6 +427,8 @@ def main() -> int:
                   f"{dt / step_s:.3f}, swap {1000 * swap_s:.0f} ms", flush=True)
             lines.append(f"| {label} | {shards} | {joints} ({left}) | {1000 * step_s:.1f} | {1000 * sheet_s:.1f} | "
                          f"{dt / step_s:.3f} | {1000 * swap_s:.0f} |")
+    if verdicts:
+        lines += ["", "The issue's targets: " + "; ".join(verdicts) + "."]
     table = "\n".join(lines)
     out.write_text(table + "\n")
     print(table)
