@@ -364,3 +364,30 @@ def test_tempered_shards_wait_for_their_release_time():
     while world.time < c.time + 0.3:
         world.step()
     assert world.shard_centres()[far][2] < start[2] - 0.05          # then it falls
+
+
+def test_a_compound_shard_collides_with_every_vertex_of_its_pieces(tmp_path):
+    """A shard of several convex pieces goes to Bullet as a multi-object OBJ: each piece is the hull of all its
+    vertices, a prism's (2k) or any other count's (a curved shard's piece may have an odd count), and the pieces
+    after an odd one keep theirs. Probed with a point a tenth of the way in from every vertex."""
+    import pybullet
+    from glass_sim_node.convex import write_obj
+    pyramid = np.array([[0, 0, 0], [0.02, 0, 0], [0.02, 0.02, 0], [0, 0.02, 0], [0.01, 0.01, 0.015]])
+    box = np.array([[x, y, z] for z in (0.0, 0.006) for x, y in ((0.03, 0), (0.05, 0), (0.05, 0.02), (0.03, 0.02))])
+    path = tmp_path / "shard.obj"
+    write_obj(str(path), [pyramid, box])
+    c = pybullet.connect(pybullet.DIRECT)
+    try:
+        shape = pybullet.createCollisionShape(pybullet.GEOM_MESH, fileName=str(path), physicsClientId=c)
+        body = pybullet.createMultiBody(0, shape, physicsClientId=c)
+        probe = pybullet.createMultiBody(0, pybullet.createCollisionShape(pybullet.GEOM_SPHERE, radius=1e-5,
+                                                                          physicsClientId=c), physicsClientId=c)
+        for piece in (pyramid, box):
+            for vertex in piece:
+                point = vertex + 0.1 * (piece.mean(axis=0) - vertex)
+                pybullet.resetBasePositionAndOrientation(probe, point.tolist(), [0, 0, 0, 1], physicsClientId=c)
+                found = pybullet.getClosestPoints(probe, body, 0.01, physicsClientId=c)
+                assert found and min(cp[8] for cp in found) < 0      # inside the compound
+    finally:
+        pybullet.disconnect(c)
+

@@ -18,22 +18,29 @@ SHARD_GAP = 5e-4
 
 
 def write_obj(path, pieces: list[np.ndarray]) -> None:
-    """One OBJ object per convex prism piece ((2k, 3): k bottom then k top vertices, m).
+    """One OBJ object per convex piece: a prism ((2k, 3): k bottom then k top vertices, m) gets its faces; any
+    other vertex set (a curved shard's piece may have an odd count) a fan of triangles through all its vertices.
 
-    pybullet loads a multi-object OBJ as a compound of convex hulls, one per object.
+    pybullet loads a multi-object OBJ as a compound of convex hulls, one per object, each the hull of the
+    vertices its faces use: every vertex is used by a face (a vertex left out was left out of the hull, and
+    one piece's stray vertex once shifted the indices of every piece after it).
     """
     lines = []
     base = 1
     for k, piece in enumerate(pieces):
-        n = len(piece) // 2
+        count = len(piece)
         lines.append(f"o piece{k}")
         lines += [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in piece]
-        lines.append("f " + " ".join(str(base + i) for i in reversed(range(n))))
-        lines.append("f " + " ".join(str(base + n + i) for i in range(n)))
-        for i in range(n):
-            j = (i + 1) % n
-            lines.append(f"f {base + i} {base + j} {base + n + j} {base + n + i}")
-        base += 2 * n
+        if count % 2 == 0 and count >= 6:
+            n = count // 2
+            lines.append("f " + " ".join(str(base + i) for i in reversed(range(n))))
+            lines.append("f " + " ".join(str(base + n + i) for i in range(n)))
+            for i in range(n):
+                j = (i + 1) % n
+                lines.append(f"f {base + i} {base + j} {base + n + j} {base + n + i}")
+        else:
+            lines += [f"f {base} {base + i} {base + i + 1}" for i in range(1, count - 1)]
+        base += count
     with open(path, "w") as fh:
         fh.write("\n".join(lines) + "\n")
 
