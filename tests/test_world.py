@@ -391,3 +391,24 @@ def test_a_compound_shard_collides_with_every_vertex_of_its_pieces(tmp_path):
     finally:
         pybullet.disconnect(c)
 
+
+
+def test_a_pane_falls_at_the_tight_contact_threshold_and_lands_at_bullets_own():
+    """While most of a pane's shards fly, the world steps at the 2 mm contact breaking threshold (neighbours
+    falling together do not pair); once they land, at Bullet's default (its manifolds keep resting contacts:
+    the value is also Bullet's factor on each shape's size for dropping contact points). The energy, sampled at
+    every step of the fall and the landing, never exceeds the budget (J)."""
+    from glass_sim_node.world import clusters
+    from glass_sim_node.world.swap import BULLET_BREAKING, CONTACT_BREAKING
+    world = make_world(scene_dict(**{"world.duration": 3.0}))
+    c = run_until_contact(world)
+    report = world.swap(c, shards_for(c))
+    steps, worst = [], report.energy_available
+    while world.time < c.time + 2.0:
+        world.step()
+        steps.append((world.time - c.time, clusters._breaking[0]))
+        worst = max(worst, world.energy())
+    assert worst <= 1.01 * report.energy_available
+    tight = [t for t, value in steps if value == CONTACT_BREAKING]
+    assert tight and min(tight) < 0.1 and max(tight) < 1.5       # from the first checks of the fall to the landing
+    assert steps[-1][1] == BULLET_BREAKING

@@ -38,6 +38,7 @@ from .. import clusters as geometry
 from ..momentum import principal_frame
 from .records import SwapReport, _ShardBodies
 from ..convex import SHARD_GAP
+from .rest import AIRBORNE_SHARE
 from .swap import BULLET_BREAKING, CONTACT_BREAKING, ROLLING_FRICTION, SHARD_MARGIN
 
 #: A fragment slower on average than these for FREEZE_AFTER s joins a pile (m/s, rad/s, s); checked every
@@ -249,8 +250,10 @@ class Clusters:
     def _step_clusters(self) -> None:
         """Struck clusters and clumps split; calm fragments and clumps freeze into piles (every FREEZE_CHECK s)."""
         check = max(1, round(FREEZE_CHECK / self.dt))
-        # clustered panes and laminated sheets: thousands of touching pieces a few millimetres across
-        tight = bool(self.bonded) or any(isinstance(s, _ClusteredShards) for s in self.shard_sets)
+        # clustered panes and laminated sheets: thousands of touching pieces a few millimetres across; a pane's
+        # shards while most of them fall (world/rest.py): neighbours falling together pair at Bullet's default
+        tight = bool(self.bonded) or self._airborne > AIRBORNE_SHARE \
+            or any(isinstance(s, _ClusteredShards) for s in self.shard_sets)
         self._contact_breaking(CONTACT_BREAKING if tight else BULLET_BREAKING)
         for s in self.shard_sets:
             if not isinstance(s, _ClusteredShards) or not s.bodies:

@@ -60,6 +60,7 @@ class World(Impactors, Swap, Parked, Clusters, Rest, Frame, Bonds, Readout):
         self._checks = 0
         self._contact_step = -1          # the step whose contact points _contacts() holds
         self.contacts_made = 0
+        self._airborne = 0.0             # share of the awake shards in flight (world/rest.py)
         self.static_bodies = []
         if w.ground:
             plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=c)

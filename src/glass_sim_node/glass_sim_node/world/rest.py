@@ -25,6 +25,9 @@ SLEEP_DEPTH = 2 * SHARD_MARGIN
 #: static, no longer updated) in the world's list; while many shards move, one query for all is cheaper (each
 #: per-body query scans every contact manifold in the world)
 FEW_BODIES = 48
+#: m/s, share: while more than AIRBORNE_SHARE of the awake shards move faster than AIRBORNE_SPEED, the world
+#: steps at the tight contact breaking threshold (world/clusters.py)
+AIRBORNE_SPEED, AIRBORNE_SHARE = 0.5, 0.5
 
 
 class Rest:
@@ -99,6 +102,7 @@ class Rest:
         # deepest contact of each body (m, negative inside; 0 without contacts)
         depth = np.zeros(int(max(a.max(initial=0), b.max(initial=0))) + 1)
         np.minimum.at(depth, np.r_[a, b], np.r_[distance, distance])
+        fast = moving = 0
         for s in self.shard_sets:
             if not s.bodies:
                 continue
@@ -110,6 +114,9 @@ class Rest:
             ang = 2 * np.arccos(np.clip(np.abs((quat * s.last_orientation).sum(axis=1)), 0, 1)) / span
             s.last_position, s.last_orientation = pos, quat
             slow = (lin < SLEEP_LINEAR) & (ang < SLEEP_ANGULAR)
+            awake_now = np.array([b not in resting for b in s.bodies], bool)
+            fast += int(np.count_nonzero(awake_now & (lin > AIRBORNE_SPEED)))
+            moving += int(np.count_nonzero(awake_now))
             s.calm = np.where(slow, s.calm + span, 0.0)
             for i in np.nonzero(s.calm >= SLEEP_AFTER)[0]:
                 body = s.bodies[i]
@@ -127,6 +134,7 @@ class Rest:
                     # no pairs among resting shards or with the static world; no bounds updates while asleep
                     p.setCollisionFilterGroupMask(body, -1, RESTING_GROUP, MOVING_GROUP, physicsClientId=c)
                     p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_SLEEP, physicsClientId=c)
+        self._airborne = fast / moving if moving else 0.0
 
     def wake(self, body: int) -> None:
         """A resting shard moves again (mass and inertia restored, at rest)."""
