@@ -35,8 +35,8 @@ def test_numpy_noding_gives_the_faces_of_geos(materials, monkeypatch):
     polygon = contact.pane.polygon()
     assert len(result.pattern.polylines) >= faces_mod.NUMPY_NODING_MIN_CRACKS
     used = []
-    real = faces_mod.node
-    monkeypatch.setattr(faces_mod, "node", lambda *a: used.append(1) or real(*a))
+    real = faces_mod.node_packed
+    monkeypatch.setattr(faces_mod, "node_packed", lambda *a: used.append(1) or real(*a))
     ours = split(polygon, result.pattern)
     assert used and faces_mod._tiles(polygon, ours)        # the numpy path ran and was accepted
     monkeypatch.setattr(faces_mod, "NUMPY_NODING_MIN_CRACKS", 10**9)

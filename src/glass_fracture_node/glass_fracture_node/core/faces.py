@@ -1,4 +1,5 @@
-"""Split a pane into faces along a crack network (shapely/GEOS noding + polygonize), merge slivers."""
+"""Split a pane into faces along a crack network (noding and polygonize: numpy for big radial patterns, else
+shapely/GEOS), merge slivers."""
 
 from __future__ import annotations
 
@@ -7,8 +8,9 @@ import shapely
 
 from glass_fracture_api import CrackFamily
 
-from .noding import node
+from .noding import node_packed
 from .pattern import CrackPattern
+from .planar import polygonize
 
 
 #: Cracks that start exactly at the impact are noded through a hub ring of this radius (m) round it:
@@ -73,8 +75,10 @@ def split(polygon: shapely.Polygon, cracks: CrackPattern) -> np.ndarray:
     shapely.prepare(polygon)
     faces = None
     if len(polylines) >= NUMPY_NODING_MIN_CRACKS and cracks.count(CrackFamily.CONCENTRIC) == 0:
-        rings = [np.asarray(c, float) for c in [polygon.exterior.coords, *(r.coords for r in polygon.interiors)]]
-        faces = _faces_inside(polygon, node(rings + polylines, cracks.impact))
+        xy, edge = noded_network(polygon, polylines, cracks.impact)
+        faces = _numpy_faces(polygon, xy, edge)
+        if faces is None:                                       # the graph is not clean: GEOS polygonizes
+            faces = _faces_inside(polygon, shapely.linestrings(xy, indices=edge))
         if not _tiles(polygon, faces):
             faces = None                                        # not cleanly noded (e.g. collinear overlap)
     if faces is None:
@@ -90,11 +94,29 @@ def split(polygon: shapely.Polygon, cracks: CrackPattern) -> np.ndarray:
     return faces
 
 
+def noded_network(polygon: shapely.Polygon, polylines: list[np.ndarray], impact) -> tuple[np.ndarray, np.ndarray]:
+    """The pane's rings and the crack ``polylines`` (m) noded in numpy (:func:`.noding.node_packed`): (points
+    (P, 2) m, the edge of each point (P,))."""
+    rings = [np.asarray(c, float) for c in [polygon.exterior.coords, *(r.coords for r in polygon.interiors)]]
+    return node_packed(rings + polylines, impact)
+
+
 def _faces_inside(polygon: shapely.Polygon, edges: np.ndarray) -> np.ndarray:
     """The faces that noded ``edges`` enclose inside the (prepared) ``polygon``."""
     faces = shapely.get_parts(shapely.polygonize(edges))
     if len(faces) == 0:
         return faces
+    return faces[shapely.contains_properly(polygon, shapely.point_on_surface(faces))]
+
+
+def _numpy_faces(polygon: shapely.Polygon, xy: np.ndarray, edge: np.ndarray) -> np.ndarray | None:
+    """:func:`_faces_inside` of the noded edges packed in ``xy``, ``edge`` (:func:`.noding.node_packed`), with
+    GEOS polygonize's faces built in numpy (:func:`.planar.polygonize`: the same rings in the same order), or
+    None where the graph is not clean enough for that."""
+    rings = polygonize(xy, edge)
+    if rings is None:
+        return None
+    faces = shapely.polygons(shapely.linearrings(rings[0], indices=rings[1]))
     return faces[shapely.contains_properly(polygon, shapely.point_on_surface(faces))]
 
 

@@ -24,6 +24,12 @@ def node(polylines: list[np.ndarray], origin: np.ndarray) -> np.ndarray:
     """The edges (shapely LineStrings) of the planar graph that ``polylines`` ((n_i, 2) arrays, m) make:
     every line cut at its crossings with the others, at vertices it shares with another line and at
     its ends. ``origin`` (m) is the point the lines radiate from (the impact)."""
+    xy, edge = node_packed(polylines, origin)
+    return shapely.linestrings(xy, indices=edge)
+
+
+def node_packed(polylines: list[np.ndarray], origin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`node`'s edges packed: (points (P, 2) m, the edge of each point (P,)), edge by edge in order."""
     lengths = np.array([len(p) for p in polylines])
     coords = np.concatenate(polylines)
     owner = np.repeat(np.arange(len(lengths)), lengths)
@@ -69,7 +75,7 @@ def node(polylines: list[np.ndarray], origin: np.ndarray) -> np.ndarray:
     ok = n_pts[edge] >= 2
     if not ok.all():
         xy2, edge = xy2[ok], np.unique(edge[ok], return_inverse=True)[1].ravel()
-    return shapely.linestrings(xy2, indices=edge)
+    return xy2, edge
 
 
 def _shared(xy: np.ndarray) -> np.ndarray:

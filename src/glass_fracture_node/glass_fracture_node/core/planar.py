@@ -1,10 +1,12 @@
-"""The faces of a noded planar graph of segments, in numpy: the curved overlay's polygonize. Chart coordinates, m.
+"""The faces of a noded planar graph, in numpy: the curved overlay's polygonize, and GEOS polygonize's for the
+flat pane's crack network. Chart or pane coordinates, m.
 
-Every segment gives two half-edges; round each node they are sorted by angle, and a half-edge's successor is
-the one leaving its end just clockwise of its twin, so that every bounded face is walked once,
-counter-clockwise. The segments carry labels on their two sides (the face and the chart triangle to their
-left and right), so each face of the graph is known without a point-in-polygon test. The walk of each
-face is put in order by pointer doubling.
+Every edge gives two half-edges (2k and its twin 2k + 1); round each node they are sorted by angle, and a
+half-edge's successor is the one leaving its end next to its twin, clockwise of it (faces walked
+counter-clockwise: :func:`faces_of`) or counter-clockwise of it (faces walked clockwise, as GEOS's
+polygonizer walks them: :func:`polygonize`). The walk of each face is put in order by pointer doubling.
+:func:`faces_of` takes segments carrying labels on their two sides (the face and the chart triangle to their
+left and right), so each face of the graph is known without a point-in-polygon test.
 """
 
 from __future__ import annotations
@@ -36,15 +38,7 @@ def faces_of(segments: np.ndarray, left: np.ndarray, right: np.ndarray):
     dest[0::2], dest[1::2] = v, u
     label = np.empty((2 * n, left.shape[1]), np.int64)
     label[0::2], label[1::2] = left, right
-    d = uniq[dest] - uniq[origin]
-    order = np.lexsort((np.arctan2(d[:, 1], d[:, 0]), origin))
-    pos = np.empty(2 * n, np.int64)
-    pos[order] = np.arange(2 * n)
-    count = np.bincount(origin, minlength=len(uniq))
-    first = np.cumsum(count) - count
-    twin = np.arange(2 * n) ^ 1
-    at = origin[twin]                                                    # the node the half-edge ends at
-    nxt = order[first[at] + (pos[twin] - first[at] - 1) % count[at]]
+    nxt = successors(origin, uniq[dest] - uniq[origin], len(uniq), -1)[0]
     n_faces, face = connected_components(coo_matrix((np.ones(2 * n), (np.arange(2 * n), nxt)),
                                                     shape=(2 * n, 2 * n)), directed=True, connection="weak")
     # each face's labels: every half-edge's, or none
@@ -60,17 +54,125 @@ def faces_of(segments: np.ndarray, left: np.ndarray, right: np.ndarray):
     ref = uniq.mean(axis=0)
     a, b = uniq[origin] - ref, uniq[dest] - ref
     area = 0.5 * np.bincount(face, weights=a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0], minlength=n_faces)
-    # walk order: break each cycle before its smallest half-edge, rank by pointer doubling
-    head = np.full(n_faces, 2 * n, np.int64)
-    np.minimum.at(head, face, np.arange(2 * n))
-    succ = np.where(nxt == head[face], np.arange(2 * n), nxt)
-    dist = (succ != np.arange(2 * n)).astype(np.int64)
+    walk = walk_order(nxt, face, n_faces)[0]
+    sizes = np.bincount(face, minlength=n_faces)
+    return uniq[origin[walk]], sizes, lab, area
+
+
+def successors(origin: np.ndarray, direction: np.ndarray, n_nodes: int, turn: int):
+    """The successor of every half-edge (2k and 2k + 1 are twins) leaving node ``origin`` along ``direction``
+    (H, 2): the half-edge leaving its end just clockwise (``turn`` -1) or counter-clockwise (+1) of its twin.
+
+    Returns (successor (H,), the half-edges by node then angle (H,), their angles (H,) rad).
+    """
+    h = len(origin)
+    angle = np.arctan2(direction[:, 1], direction[:, 0])
+    order = np.lexsort((angle, origin))
+    pos = np.empty(h, np.int64)
+    pos[order] = np.arange(h)
+    count = np.bincount(origin, minlength=n_nodes)
+    first = np.cumsum(count) - count
+    twin = np.arange(h) ^ 1
+    at = origin[twin]                                                    # the node the half-edge ends at
+    return order[first[at] + (pos[twin] - first[at] + turn) % count[at]], order, angle
+
+
+def walk_order(nxt: np.ndarray, face: np.ndarray, n_faces: int) -> tuple[np.ndarray, np.ndarray]:
+    """The half-edges face by face, each face's walk starting at its smallest half-edge (pointer doubling),
+    and that smallest half-edge of each face: (walk (H,), head (F,))."""
+    h = len(nxt)
+    head = np.full(n_faces, h, np.int64)
+    np.minimum.at(head, face, np.arange(h))
+    succ = np.where(nxt == head[face], np.arange(h), nxt)               # break each cycle before its head
+    dist = (succ != np.arange(h)).astype(np.int64)
     while True:
         later = succ[succ]
         if np.array_equal(later, succ):
             break
         dist += dist[succ]
         succ = later
-    walk = np.lexsort((-dist, face))
-    sizes = np.bincount(face, minlength=n_faces)
-    return uniq[origin[walk]], sizes, lab, area
+    return np.lexsort((-dist, face)), head
+
+
+def polygonize(xy: np.ndarray, edge: np.ndarray):
+    """GEOS polygonize's polygons of the noded edges packed in ``xy`` (P, 2) m, ``edge`` (P,) the edge of each
+    point (edges contiguous, at least two distinct points each, meeting only at their ends), in numpy: the
+    same rings, from the same first point, in the same order, or None where the graph is not clean enough
+    to be sure of that (then GEOS is the answer).
+
+    As GEOS does, dangling edges are dropped (an end no other edge meets, repeatedly) and each bounded face
+    is walked clockwise from its smallest half-edge (edge k forward 2k, backward 2k + 1), faces in the order
+    of those. Not clean: two edges leaving a node in one direction, an edge with one face on both sides (a
+    bridge), a face through a node twice, or more than one connected piece (GEOS would give holes).
+
+    Returns (ring points (M, 2), the ring of each point (M,)): open rings, one per face, clockwise.
+    """
+    n_pts = len(xy)
+    if n_pts == 0:
+        return None
+    new = np.r_[True, edge[1:] != edge[:-1]]
+    start = np.nonzero(new)[0]
+    end = np.r_[start[1:], n_pts] - 1
+    if np.any(end - start < 1):
+        return None
+    ends, node, _ = unique_rows(np.concatenate([xy[start], xy[end]]))
+    n_edges = len(start)
+    a, b = node[:n_edges], node[n_edges:]
+    alive = np.ones(n_edges, bool)
+    while True:                                                          # dangles, then what they leave dangling
+        degree = np.bincount(a[alive], minlength=len(ends)) + np.bincount(b[alive], minlength=len(ends))
+        dangling = alive & ((degree[a] == 1) | (degree[b] == 1))
+        if not dangling.any():
+            break
+        alive &= ~dangling
+    keep = np.nonzero(alive)[0]
+    if len(keep) == 0:
+        return None
+    start, end, a, b = start[keep], end[keep], a[keep], b[keep]
+    n = len(keep)
+    origin = np.empty(2 * n, np.int64)
+    origin[0::2], origin[1::2] = a, b
+    direction = np.empty((2 * n, 2))
+    direction[0::2] = xy[start + 1] - xy[start]
+    direction[1::2] = xy[end - 1] - xy[end]
+    nxt, order, angle = successors(origin, direction, len(ends), +1)
+    # neighbours round a node in one direction, or too close in angle to trust the order: not clean
+    o, d = origin[order], direction[order]
+    near = (o[1:] == o[:-1]) & (np.diff(angle[order]) < 1e-9)
+    if near.any() and np.any(d[:-1][near, 0] * d[1:][near, 1] - d[:-1][near, 1] * d[1:][near, 0] <= 0):
+        return None
+    n_faces, face = connected_components(coo_matrix((np.ones(2 * n), (np.arange(2 * n), nxt)),
+                                                    shape=(2 * n, 2 * n)), directed=True, connection="weak")
+    if np.any(face[0::2] == face[1::2]):                                # a bridge
+        return None
+    if len(unique_rows(np.stack([face, origin], axis=1))[0]) < 2 * n:  # a face through a node twice
+        return None
+    # signed area of each face: each edge's shoelace sum, + forward, - backward
+    ref = ends.mean(axis=0)
+    p = xy - ref
+    seg = np.nonzero(~np.r_[new[1:], True])[0]                          # point k -> k + 1 within an edge
+    shoe = np.bincount(edge[seg], weights=p[seg, 0] * p[seg + 1, 1] - p[seg, 1] * p[seg + 1, 0],
+                       minlength=int(edge[-1]) + 1)[edge[start]]
+    signed = np.empty(2 * n)
+    signed[0::2], signed[1::2] = shoe, -shoe
+    area = 0.5 * np.bincount(face, weights=signed, minlength=n_faces)
+    if np.count_nonzero(area > 0) != 1 or np.any(area == 0):            # one outside ring per piece: one piece
+        return None
+    walk, head = walk_order(nxt, face, n_faces)
+    shell = area[face[walk]] < 0
+    walk = walk[shell]
+    rank = np.empty(n_faces, np.int64)
+    rank[np.argsort(head, kind="stable")] = np.arange(n_faces)          # faces in the order of their heads
+    ring = rank[face[walk]]
+    by_ring = np.argsort(ring, kind="stable")
+    walk, ring = walk[by_ring], ring[by_ring]
+    ring = np.unique(ring, return_inverse=True)[1].ravel()              # shells numbered 0, 1, ...
+    # every half-edge's points but its last: forward from the edge's start, backward from its end
+    k = walk >> 1
+    forward = (walk & 1) == 0
+    first = np.where(forward, start[k], end[k])
+    step = np.where(forward, 1, -1)
+    size = end[k] - start[k]
+    offset = np.arange(int(size.sum())) - np.repeat(np.cumsum(size) - size, size)
+    points = np.repeat(first, size) + np.repeat(step, size) * offset
+    return xy[points], np.repeat(ring, size)
