@@ -194,4 +194,6 @@ def test_shared_points_are_the_repeated_ones():
     xy = rng.integers(0, 40, (5000, 2)).astype(float)
     xy[::5, 0] *= -1.0
     _, inverse, count = np.unique(xy, axis=0, return_inverse=True, return_counts=True)
-    assert np.array_equal(_shared(xy), count[inverse.ravel()] > 1)
+    twice, group = _shared(xy)
+    assert np.array_equal(twice, count[inverse.ravel()] > 1)
+    assert np.array_equal(group, inverse.ravel())                # the distinct points numbered in sorted order

@@ -18,9 +18,9 @@ def _packed(lines):
     return xy, edge
 
 
-def _assert_same_as_geos(xy, edge):
+def _assert_same_as_geos(xy, edge, point=None):
     geos = shapely.get_parts(shapely.polygonize(shapely.linestrings(xy, indices=edge)))
-    rings = polygonize(xy, edge)
+    rings = polygonize(xy, edge, point)
     assert rings is not None, "the graph should be clean"
     ours = shapely.polygons(shapely.linearrings(rings[0], indices=rings[1]))
     assert len(ours) == len(geos) > 1
@@ -45,8 +45,9 @@ def networks(materials):
 
 @pytest.mark.parametrize("name", ["star", "holed", "l_pane"])
 def test_numpy_faces_are_geos_polygonize_faces(networks, name):
-    polygon, xy, edge = networks[name]
-    ours = _assert_same_as_geos(xy, edge)
+    polygon, xy, edge, point = networks[name]
+    ours = _assert_same_as_geos(xy, edge, point)
+    assert np.array_equal(shapely.get_coordinates(ours), shapely.get_coordinates(_assert_same_as_geos(xy, edge)))
     inside = ours[shapely.contains_properly(polygon, shapely.point_on_surface(ours))]
     assert shapely.area(inside).sum() == pytest.approx(polygon.area, rel=1e-12)
     if name == "holed":                                          # the hole itself is a face, left out of the pane
@@ -56,7 +57,7 @@ def test_numpy_faces_are_geos_polygonize_faces(networks, name):
 def test_dangling_overshoots_are_dropped(networks):
     """The star's overshooting crack ends (degree-1 ends) make no face: the faces are those of the network
     without them, and there are such ends to drop."""
-    _, xy, edge = networks["star"]
+    _, xy, edge, _ = networks["star"]
     lines = shapely.linestrings(xy, indices=edge)
     ends = np.concatenate([shapely.get_coordinates(shapely.get_point(lines, 0)),
                            shapely.get_coordinates(shapely.get_point(lines, -1))])

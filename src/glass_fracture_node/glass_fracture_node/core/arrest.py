@@ -358,6 +358,18 @@ def _crossings(p0, p1, q0, q1, start) -> tuple[np.ndarray, np.ndarray]:
     return crossing, t
 
 
+def _hits(p0, p1, a, q0, q1, start) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_crossings` of segments ``p0[a] p1[a]`` with ``q0 q1``, the crossing ones only: (their ``a``, t
+    along p, crossing point), the point worked out only where the segments cross."""
+    r = p1[a] - p0[a]
+    t, u = segment_params(p0[a], p1[a], q0, q1)
+    ok = np.nonzero((t >= 0) & (t <= 1) & (u >= 0) & (u <= 1))[0]
+    t, r = t[ok], r[ok]
+    hit = p0[a[ok]] + t[:, None] * r
+    far = np.linalg.norm(hit - start[ok], axis=1) > START_TOLERANCE * np.linalg.norm(r, axis=1)
+    return a[ok[far]], t[far], hit[far]
+
+
 def first_hits(network: Network, walk: Walk, last_segment: np.ndarray | None = None
                ) -> tuple[np.ndarray, np.ndarray]:
     """For each tentative path of ``walk`` (m, K+1, 2): the first crossing with the edge or an older crack.
@@ -410,16 +422,16 @@ def first_hits(network: Network, walk: Walk, last_segment: np.ndarray | None = N
             searched_boxes.append(boxes)
             a, b = network.query_static(boxes)
             if len(a):
-                crossing, t = _crossings(p0[a], p1[a], network._static[b, 0], network._static[b, 1],
-                                         start[crack[a]])
-                a, t = a[crossing], t[crossing]
+                a, t, hit = _hits(p0, p1, a, network._static[b, 0], network._static[b, 1], start[crack[a]])
             if len(a):
-                owner = crack[a]
-                hit = p0[a] + t[:, None] * (p1[a] - p0[a])
-                where = step[a] + t
-                order = np.lexsort((where, owner))
-                owner_sorted = owner[order]
-                firsts = order[np.concatenate([[True], owner_sorted[1:] != owner_sorted[:-1]])]
+                # each crack's first crossing: the smallest position, the first such candidate (as a stable sort)
+                owner, where = crack[a], step[a] + t
+                best = np.full(m, np.inf)
+                np.minimum.at(best, owner, where)
+                first = np.full(m, len(a))
+                at_best = np.nonzero(where == best[owner])[0]
+                np.minimum.at(first, owner[at_best], at_best)
+                firsts = first[first < len(a)]
                 pos[owner[firsts]] = where[firsts]
                 point[owner[firsts]] = hit[firsts]
         done = (ends[active] < n_seg) | (useful[active] < lo) | np.isfinite(pos[active])

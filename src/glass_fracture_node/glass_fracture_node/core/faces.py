@@ -75,8 +75,8 @@ def split(polygon: shapely.Polygon, cracks: CrackPattern) -> np.ndarray:
     shapely.prepare(polygon)
     faces = None
     if len(polylines) >= NUMPY_NODING_MIN_CRACKS and cracks.count(CrackFamily.CONCENTRIC) == 0:
-        xy, edge = noded_network(polygon, polylines, cracks.impact)
-        faces = _numpy_faces(polygon, xy, edge)
+        xy, edge, point = noded_network(polygon, polylines, cracks.impact)
+        faces = _numpy_faces(polygon, xy, edge, point)
         if faces is None:                                       # the graph is not clean: GEOS polygonizes
             faces = _faces_inside(polygon, shapely.linestrings(xy, indices=edge))
         if not _tiles(polygon, faces):
@@ -94,9 +94,10 @@ def split(polygon: shapely.Polygon, cracks: CrackPattern) -> np.ndarray:
     return faces
 
 
-def noded_network(polygon: shapely.Polygon, polylines: list[np.ndarray], impact) -> tuple[np.ndarray, np.ndarray]:
+def noded_network(polygon: shapely.Polygon, polylines: list[np.ndarray], impact
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The pane's rings and the crack ``polylines`` (m) noded in numpy (:func:`.noding.node_packed`): (points
-    (P, 2) m, the edge of each point (P,))."""
+    (P, 2) m, the edge of each point (P,), the point each is (P,))."""
     rings = [np.asarray(c, float) for c in [polygon.exterior.coords, *(r.coords for r in polygon.interiors)]]
     return node_packed(rings + polylines, impact)
 
@@ -109,11 +110,11 @@ def _faces_inside(polygon: shapely.Polygon, edges: np.ndarray) -> np.ndarray:
     return faces[shapely.contains_properly(polygon, shapely.point_on_surface(faces))]
 
 
-def _numpy_faces(polygon: shapely.Polygon, xy: np.ndarray, edge: np.ndarray) -> np.ndarray | None:
+def _numpy_faces(polygon: shapely.Polygon, xy: np.ndarray, edge: np.ndarray, point: np.ndarray) -> np.ndarray | None:
     """:func:`_faces_inside` of the noded edges packed in ``xy``, ``edge`` (:func:`.noding.node_packed`), with
     GEOS polygonize's faces built in numpy (:func:`.planar.polygonize`: the same rings in the same order), or
     None where the graph is not clean enough for that."""
-    rings = polygonize(xy, edge)
+    rings = polygonize(xy, edge, point)
     if rings is None:
         return None
     faces = shapely.polygons(shapely.linearrings(rings[0], indices=rings[1]))

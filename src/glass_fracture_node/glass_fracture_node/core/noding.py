@@ -24,18 +24,22 @@ def node(polylines: list[np.ndarray], origin: np.ndarray) -> np.ndarray:
     """The edges (shapely LineStrings) of the planar graph that ``polylines`` ((n_i, 2) arrays, m) make:
     every line cut at its crossings with the others, at vertices it shares with another line and at
     its ends. ``origin`` (m) is the point the lines radiate from (the impact)."""
-    xy, edge = node_packed(polylines, origin)
+    xy, edge, _ = node_packed(polylines, origin)
     return shapely.linestrings(xy, indices=edge)
 
 
-def node_packed(polylines: list[np.ndarray], origin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`node`'s edges packed: (points (P, 2) m, the edge of each point (P,)), edge by edge in order."""
+def node_packed(polylines: list[np.ndarray], origin: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`node`'s edges packed: (points (P, 2) m, the edge of each point (P,), edge by edge in order, and the
+    point each is (P,): equal coordinates, equal number; 0, 1, ...)."""
     lengths = np.array([len(p) for p in polylines])
     coords = np.concatenate(polylines)
     owner = np.repeat(np.arange(len(lengths)), lengths)
     seg = np.nonzero(owner[1:] == owner[:-1])[0]                  # segment s runs coords[s] -> coords[s + 1]
     p0, p1 = coords[seg], coords[seg + 1]
     a, b = self_overlaps(polar_boxes(p0, p1, np.asarray(origin, float)))
+    # consecutive segments of a line meet only at their shared vertex (t = 1, u = 0 exactly): nothing to insert
+    apart = seg[b] != seg[a] + 1
+    a, b = a[apart], b[apart]
     t, u = segment_params(p0[a], p1[a], p0[b], p1[b])
     hit = (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)
     a, b, t, u = a[hit], b[hit], t[hit], u[hit]
@@ -63,28 +67,32 @@ def node_packed(polylines: list[np.ndarray], origin: np.ndarray) -> tuple[np.nda
     xy, line = xy[~same], line[~same]
     first = np.r_[True, line[1:] != line[:-1]]
     end = np.r_[line[1:] != line[:-1], True]
-    is_node = first | end | _shared(xy)
+    twice, group = _shared(xy)
+    is_node = first | end | twice
     # cut each line at its nodes: an inner node ends one edge and starts the next
     inner = is_node & ~first & ~end
     rep = np.where(inner, 2, 1)
-    xy2 = np.repeat(xy, rep, axis=0)
+    xy2, group = np.repeat(xy, rep, axis=0), np.repeat(group, rep)
     start = np.repeat(first | inner, rep)
     start[np.cumsum(rep)[inner] - 2] = False                      # the first copy of an inner node ends
     edge = np.cumsum(start) - 1
     n_pts = np.bincount(edge)
     ok = n_pts[edge] >= 2
     if not ok.all():
-        xy2, edge = xy2[ok], np.unique(edge[ok], return_inverse=True)[1].ravel()
-    return xy2, edge
+        xy2, group, edge = xy2[ok], group[ok], np.unique(edge[ok], return_inverse=True)[1].ravel()
+    return xy2, edge, group
 
 
-def _shared(xy: np.ndarray) -> np.ndarray:
-    """Which points (k, 2) occur more than once (exactly equal coordinates): one lexsort, where
-    ``np.unique(axis=0)`` sorts a structured view (2,000 radials: 5 ms instead of 60 ms)."""
+def _shared(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Which points (k, 2) occur more than once (exactly equal coordinates), and the point each is (0, 1, ...
+    over the distinct ones): one lexsort, where ``np.unique(axis=0)`` sorts a structured view (2,000 radials:
+    5 ms instead of 60 ms)."""
     order = np.lexsort((xy[:, 1], xy[:, 0]))
     s = xy[order]
     same = np.all(s[1:] == s[:-1], axis=1)                       # equal to the next in sorted order
     twice = np.r_[same, False] | np.r_[False, same]
     out = np.empty(len(xy), bool)
     out[order] = twice
-    return out
+    group = np.empty(len(xy), np.int64)
+    group[order] = np.cumsum(np.r_[True, ~same]) - 1
+    return out, group

@@ -94,9 +94,10 @@ def walk_order(nxt: np.ndarray, face: np.ndarray, n_faces: int) -> tuple[np.ndar
     return np.lexsort((-dist, face)), head
 
 
-def polygonize(xy: np.ndarray, edge: np.ndarray):
+def polygonize(xy: np.ndarray, edge: np.ndarray, point: np.ndarray | None = None):
     """GEOS polygonize's polygons of the noded edges packed in ``xy`` (P, 2) m, ``edge`` (P,) the edge of each
-    point (edges contiguous, at least two distinct points each, meeting only at their ends), in numpy: the
+    point (edges contiguous, at least two distinct points each, meeting only at their ends; ``point`` (P,), if
+    given, numbers equal coordinates alike, 0, 1, ...), in numpy: the
     same rings, from the same first point, in the same order, or None where the graph is not clean enough
     to be sure of that (then GEOS is the answer).
 
@@ -115,12 +116,16 @@ def polygonize(xy: np.ndarray, edge: np.ndarray):
     end = np.r_[start[1:], n_pts] - 1
     if np.any(end - start < 1):
         return None
-    ends, node, _ = unique_rows(np.concatenate([xy[start], xy[end]]))
+    if point is None:
+        point = unique_rows(np.concatenate([xy[start], xy[end]]))[1]
+        a, b = point[:len(start)], point[len(start):]
+    else:
+        a, b = point[start], point[end]
+    n_nodes = int(max(a.max(), b.max())) + 1
     n_edges = len(start)
-    a, b = node[:n_edges], node[n_edges:]
     alive = np.ones(n_edges, bool)
     while True:                                                          # dangles, then what they leave dangling
-        degree = np.bincount(a[alive], minlength=len(ends)) + np.bincount(b[alive], minlength=len(ends))
+        degree = np.bincount(a[alive], minlength=n_nodes) + np.bincount(b[alive], minlength=n_nodes)
         dangling = alive & ((degree[a] == 1) | (degree[b] == 1))
         if not dangling.any():
             break
@@ -135,7 +140,7 @@ def polygonize(xy: np.ndarray, edge: np.ndarray):
     direction = np.empty((2 * n, 2))
     direction[0::2] = xy[start + 1] - xy[start]
     direction[1::2] = xy[end - 1] - xy[end]
-    nxt, order, angle = successors(origin, direction, len(ends), +1)
+    nxt, order, angle = successors(origin, direction, n_nodes, +1)
     # neighbours round a node in one direction, or too close in angle to trust the order: not clean
     o, d = origin[order], direction[order]
     near = (o[1:] == o[:-1]) & (np.diff(angle[order]) < 1e-9)
@@ -145,10 +150,11 @@ def polygonize(xy: np.ndarray, edge: np.ndarray):
                                                     shape=(2 * n, 2 * n)), directed=True, connection="weak")
     if np.any(face[0::2] == face[1::2]):                                # a bridge
         return None
-    if len(unique_rows(np.stack([face, origin], axis=1))[0]) < 2 * n:  # a face through a node twice
+    visit = np.sort(face * np.int64(n_nodes) + origin)
+    if np.any(visit[1:] == visit[:-1]):                                # a face through a node twice
         return None
     # signed area of each face: each edge's shoelace sum, + forward, - backward
-    ref = ends.mean(axis=0)
+    ref = xy[start].mean(axis=0)
     p = xy - ref
     seg = np.nonzero(~np.r_[new[1:], True])[0]                          # point k -> k + 1 within an edge
     shoe = np.bincount(edge[seg], weights=p[seg, 0] * p[seg + 1, 1] - p[seg, 1] * p[seg + 1, 0],
