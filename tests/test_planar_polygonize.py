@@ -38,8 +38,8 @@ def networks(materials):
         contact = make_contact(materials, outline=outline)
         result = run(contact, {"radials": 600 if name == "star" else 500, "concentrics": 0})
         polygon = contact.pane.polygon()
-        polylines, _ = faces_mod._hub(result.pattern, polygon)
-        out[name] = (polygon, *faces_mod.noded_network(polygon, polylines, result.pattern.impact))
+        coords, lengths, _ = faces_mod._hub(result.pattern, polygon)
+        out[name] = (polygon, *faces_mod.noded_network(polygon, coords, lengths, result.pattern.impact))
     return out
 
 

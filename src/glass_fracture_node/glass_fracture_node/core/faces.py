@@ -24,34 +24,33 @@ HUB_RADIUS = 1e-6
 NUMPY_NODING_MIN_CRACKS = 500
 
 
-def _hub(cracks: CrackPattern, polygon: shapely.Polygon) -> tuple[list[np.ndarray], np.ndarray | None]:
-    """The polylines with every crack from the impact started on a hub ring instead (plus the ring's
-    edges), and a point just outside the ring's longest edge (None when no hub is needed)."""
+def _hub(cracks: CrackPattern, polygon: shapely.Polygon) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """The polylines, packed (points (P, 2) m, points per line), with every crack from the impact started on a
+    hub ring instead (plus the ring's edges), and a point just outside the ring's longest edge (None when no
+    hub is needed)."""
     impact = np.asarray(cracks.impact, float)
-    lines = list(cracks.polylines)
+    lines = cracks.polylines
     if not lines:
-        return lines, None
-    count = np.fromiter((len(p) for p in lines), np.int64, len(lines))
+        return np.zeros((0, 2)), np.zeros(0, np.int64), None
+    count = np.fromiter(map(len, lines), np.int64, len(lines))
     coords = np.concatenate(lines)
     at = np.cumsum(count) - count                                # each line's first point in coords
     head = coords[np.minimum(at, len(coords) - 1)]
     spokes = np.nonzero((count >= 2) & (head[:, 0] == impact[0]) & (head[:, 1] == impact[1]))[0]
     if len(spokes) < 3:
-        return lines, None
+        return coords, count, None
     first = coords[at[spokes] + 1] - coords[at[spokes]]
     length = np.linalg.norm(first, axis=1)
     radius = min(HUB_RADIUS, 1e-3 * float(length.min()))
     if radius <= 0 or polygon.boundary.distance(shapely.Point(impact)) < 10 * radius:
-        return lines, None
+        return coords, count, None
     unit = first / length[:, None]
-    coords[at[spokes]] = impact + radius * unit                  # coords is a copy: the pattern is untouched
-    for i in spokes.tolist():
-        lines[i] = coords[at[i]: at[i] + count[i]]
     ring = impact + radius * unit[np.argsort(np.arctan2(unit[:, 1], unit[:, 0]), kind="stable")]
     keep = np.r_[True, np.any(np.diff(ring, axis=0) != 0, axis=1)]
     ring = ring[keep]
     if len(ring) < 3:
-        return list(cracks.polylines), None
+        return coords, count, None
+    coords[at[spokes]] = impact + radius * unit                  # coords is a copy: the pattern is untouched
     # the hub's longest edge faces the widest gap between spokes: the face beyond it takes the hub
     nxt = np.roll(ring, -1, axis=0)
     widest = int(np.argmax(np.linalg.norm(nxt - ring, axis=1)))
@@ -59,8 +58,8 @@ def _hub(cracks: CrackPattern, polygon: shapely.Polygon) -> tuple[list[np.ndarra
     probe = impact + 1.5 * radius * mid / max(float(np.linalg.norm(mid)), 1e-300)
     # one line per hub edge: one closed line of n edges would be a single chain that every spoke's
     # envelope overlaps
-    lines.extend(np.stack([ring, nxt], axis=1))
-    return lines, probe
+    coords = np.concatenate([coords, np.stack([ring, nxt], axis=1).reshape(-1, 2)])
+    return coords, np.r_[count, np.full(len(ring), 2)], probe
 
 
 def split(polygon: shapely.Polygon, cracks: CrackPattern) -> np.ndarray:
@@ -71,19 +70,17 @@ def split(polygon: shapely.Polygon, cracks: CrackPattern) -> np.ndarray:
     boundary = [shapely.LineString(polygon.exterior.coords)] + [shapely.LineString(r.coords) for r in polygon.interiors]
     if not cracks.polylines:
         return np.array([polygon], dtype=object)
-    polylines, probe = _hub(cracks, polygon)
+    coords, lengths, probe = _hub(cracks, polygon)
     shapely.prepare(polygon)
     faces = None
-    if len(polylines) >= NUMPY_NODING_MIN_CRACKS and cracks.count(CrackFamily.CONCENTRIC) == 0:
-        xy, edge, point = noded_network(polygon, polylines, cracks.impact)
+    if len(lengths) >= NUMPY_NODING_MIN_CRACKS and cracks.count(CrackFamily.CONCENTRIC) == 0:
+        xy, edge, point = noded_network(polygon, coords, lengths, cracks.impact)
         faces = _numpy_faces(polygon, xy, edge, point)
         if faces is None:                                       # the graph is not clean: GEOS polygonizes
             faces = _faces_inside(polygon, shapely.linestrings(xy, indices=edge))
         if not _tiles(polygon, faces):
             faces = None                                        # not cleanly noded (e.g. collinear overlap)
     if faces is None:
-        lengths = np.array([len(p) for p in polylines])
-        coords = np.concatenate(polylines)
         lines = shapely.linestrings(coords, indices=np.repeat(np.arange(len(lengths)), lengths))
         network = shapely.union_all(np.concatenate([np.array(boundary, dtype=object), lines]))
         faces = _faces_inside(polygon, shapely.get_parts(network))
@@ -94,12 +91,13 @@ def split(polygon: shapely.Polygon, cracks: CrackPattern) -> np.ndarray:
     return faces
 
 
-def noded_network(polygon: shapely.Polygon, polylines: list[np.ndarray], impact
+def noded_network(polygon: shapely.Polygon, coords: np.ndarray, lengths: np.ndarray, impact
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The pane's rings and the crack ``polylines`` (m) noded in numpy (:func:`.noding.node_packed`): (points
-    (P, 2) m, the edge of each point (P,), the point each is (P,))."""
+    """The pane's rings and the crack polylines (packed: ``coords`` (n, 2) m, ``lengths`` points per line) noded
+    in numpy (:func:`.noding.node_packed`): (points (P, 2) m, the edge of each point (P,), the point each is
+    (P,))."""
     rings = [np.asarray(c, float) for c in [polygon.exterior.coords, *(r.coords for r in polygon.interiors)]]
-    return node_packed(rings + polylines, impact)
+    return node_packed(np.concatenate(rings + [coords]), np.r_[[len(r) for r in rings], lengths], impact)
 
 
 def _faces_inside(polygon: shapely.Polygon, edges: np.ndarray) -> np.ndarray:

@@ -24,15 +24,15 @@ def node(polylines: list[np.ndarray], origin: np.ndarray) -> np.ndarray:
     """The edges (shapely LineStrings) of the planar graph that ``polylines`` ((n_i, 2) arrays, m) make:
     every line cut at its crossings with the others, at vertices it shares with another line and at
     its ends. ``origin`` (m) is the point the lines radiate from (the impact)."""
-    xy, edge, _ = node_packed(polylines, origin)
+    xy, edge, _ = node_packed(np.concatenate(polylines), np.array([len(p) for p in polylines]), origin)
     return shapely.linestrings(xy, indices=edge)
 
 
-def node_packed(polylines: list[np.ndarray], origin: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`node`'s edges packed: (points (P, 2) m, the edge of each point (P,), edge by edge in order, and the
-    point each is (P,): equal coordinates, equal number; 0, 1, ...)."""
-    lengths = np.array([len(p) for p in polylines])
-    coords = np.concatenate(polylines)
+def node_packed(coords: np.ndarray, lengths: np.ndarray, origin: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`node` of the polylines packed in ``coords`` (n, 2) m, ``lengths`` points each, its edges packed too:
+    (points (P, 2) m, the edge of each point (P,), edge by edge in order, and the point each is (P,): equal
+    coordinates, equal number; 0, 1, ...)."""
     owner = np.repeat(np.arange(len(lengths)), lengths)
     seg = np.nonzero(owner[1:] == owner[:-1])[0]                  # segment s runs coords[s] -> coords[s + 1]
     p0, p1 = coords[seg], coords[seg + 1]
