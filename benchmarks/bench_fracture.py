@@ -11,7 +11,8 @@ cuts the rest), and as that solid with every shard cut with manifold3d (as a sol
 and the once-slow cases of issue #6
 against ordinary patterns of their shard counts, in ABBA order (target <= 2x).
 
-    make benchmark            (or: python benchmarks/bench_fracture.py --repeats 9; --slow-only, --curved-only)
+    make benchmark            (or: python benchmarks/bench_fracture.py --repeats 9; --slow-only, --curved-only,
+                               --core-only: the reference patterns' and the once-slow cases' core times)
 """
 
 from __future__ import annotations
@@ -87,10 +88,10 @@ def machine() -> str:
     return f"{model}, {os.cpu_count()} cores, Python {platform.python_version()}, {platform.system()}"
 
 
-def core_stages(repeats: int):
+def core_stages(repeats: int, cases=CASES):
     materials = load_materials()
     rows = {}
-    for label, material, overrides in CASES:
+    for label, material, overrides in cases:
         contact = contact_from_msg(case_contact(material), materials)
         run(contact, overrides)                                  # warm-up
         times = {"derive": [], "pattern": [], "fracture": [], "to_msg": []}
@@ -300,6 +301,8 @@ def main() -> int:
     parser.add_argument("--out", default="out/benchmark_fracture.md")
     parser.add_argument("--curved-only", action="store_true", help="only the curved window against the flat pane")
     parser.add_argument("--slow-only", action="store_true", help="only the once-slow cases against ordinary patterns")
+    parser.add_argument("--core-only", action="store_true",
+                        help="only core times: the thesis's reference patterns, then the once-slow cases (no DDS)")
     args = parser.parse_args()
     domain = int(os.environ.get("ROS_DOMAIN_ID", "57"))
     out = pathlib.Path(args.out)
@@ -309,6 +312,10 @@ def main() -> int:
         curved_stages(args.repeats)
         return 0
     if args.slow_only:
+        print("\n".join(slow_table(slow_cases(args.repeats))))
+        return 0
+    if args.core_only:
+        core_stages(args.repeats, [case for case in CASES if case[0] in THESIS])
         print("\n".join(slow_table(slow_cases(args.repeats))))
         return 0
     core = core_stages(args.repeats)
