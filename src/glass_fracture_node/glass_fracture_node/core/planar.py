@@ -91,15 +91,14 @@ def walk_order(nxt: np.ndarray, face: np.ndarray, n_faces: int) -> tuple[np.ndar
             break
         dist += dist[succ]
         succ = later
-    return np.lexsort((-dist, face)), head
+    return np.argsort(face * np.int64(1 << 32) - dist, kind="stable"), head       # by face, then along the walk
 
 
 def polygonize(xy: np.ndarray, edge: np.ndarray, point: np.ndarray | None = None):
     """GEOS polygonize's polygons of the noded edges packed in ``xy`` (P, 2) m, ``edge`` (P,) the edge of each
-    point (edges contiguous, at least two distinct points each, meeting only at their ends; ``point`` (P,), if
-    given, numbers equal coordinates alike, 0, 1, ...), in numpy: the
-    same rings, from the same first point, in the same order, or None where the graph is not clean enough
-    to be sure of that (then GEOS is the answer).
+    point (edges contiguous, no point repeated next to itself, meeting only at their ends; ``point`` (P,), if
+    given, numbers equal coordinates alike, 0, 1, ...), in numpy: the same rings, from the same first point,
+    in the same order, or None where the graph is not clean enough to be sure of that (then GEOS is the answer).
 
     As GEOS does, dangling edges are dropped (an end no other edge meets, repeatedly) and each bounded face
     is walked clockwise from its smallest half-edge (edge k forward 2k, backward 2k + 1), faces in the order
@@ -140,6 +139,8 @@ def polygonize(xy: np.ndarray, edge: np.ndarray, point: np.ndarray | None = None
     direction = np.empty((2 * n, 2))
     direction[0::2] = xy[start + 1] - xy[start]
     direction[1::2] = xy[end - 1] - xy[end]
+    if not np.all(np.any(direction != 0, axis=1)):                       # a point repeated next to itself
+        return None
     nxt, order, angle = successors(origin, direction, n_nodes, +1)
     # neighbours round a node in one direction, or too close in angle to trust the order: not clean
     o, d = origin[order], direction[order]
