@@ -37,9 +37,7 @@ import yaml
 from glass_fracture_api import MATERIAL_FIELDS, quaternion_from_rpy, quaternion_matrix
 from glass_fracture_api.materials import OPTIONAL as OPTIONAL_MATERIAL_FIELDS
 
-
-class SceneError(ValueError):
-    """A scene file problem: names the key, the value and what is accepted."""
+from .scene_fields import SceneError, boolean, check_keys, fail, integer, mapping, number, points, require, text, vector
 
 
 @dataclasses.dataclass
@@ -124,111 +122,47 @@ class Scene:
     source: str = "<scene>"
 
 
-# -- small checkers ------------------------------------------------------------------------------
-def _fail(where: str, key: str, value: Any, accepted: str):
-    raise SceneError(f"{where}: key '{key}' = {value!r} (accepted: {accepted})")
-
-
-def _mapping(where: str, data: Any, key: str) -> dict:
-    if not isinstance(data, dict):
-        _fail(where, key, data, "a mapping")
-    return data
-
-
-def _require(where: str, data: dict, key: str, accepted: str):
-    if key not in data:
-        raise SceneError(f"{where}: missing key '{key}' (accepted: {accepted})")
-    return data[key]
-
-
-def _number(where, key, value, low=-math.inf, high=math.inf, low_open=False, unit="") -> float:
-    accepted = f"a number in {'(' if low_open else '['}{low:g}, {high:g}] {unit}".rstrip()
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        _fail(where, key, value, accepted)
-    v = float(value)
-    if not math.isfinite(v) or v > high or v < low or (low_open and v == low):
-        _fail(where, key, value, accepted)
-    return v
-
-
-def _integer(where, key, value, low, high) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-        _fail(where, key, value, f"an integer in [{low}, {high}]")
-    return int(value)
-
-
-def _bool(where, key, value) -> bool:
-    if not isinstance(value, bool):
-        _fail(where, key, value, "true or false")
-    return value
-
-
-def _vector(where, key, value, n, unit="") -> np.ndarray:
-    if (not isinstance(value, (list, tuple)) or len(value) != n
-            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)):
-        _fail(where, key, value, f"a list of {n} finite numbers {unit}".rstrip())
-    return np.array(value, float)
-
-
-def _points(where, key, value, dim) -> np.ndarray:
-    if not isinstance(value, list) or len(value) < 3:
-        _fail(where, key, value, f"a list of at least 3 [{', '.join('xyz'[:dim])}] points (m)")
-    return np.array([_vector(where, f"{key}[{i}]", p, dim, "(m)") for i, p in enumerate(value)])
-
-
-def _text(where, key, value) -> str:
-    if not isinstance(value, str) or not value:
-        _fail(where, key, value, "a non-empty string")
-    return value
-
-
 def _pose(where, data) -> Pose:
-    data = _mapping(where, data, "pose")
+    data = mapping(where, data, "pose")
     unknown = set(data) - {"position", "rpy", "quaternion"}
     if unknown:
-        _fail(where, sorted(unknown)[0], data[sorted(unknown)[0]], "position, rpy or quaternion")
-    position = _vector(where, "position", data.get("position", [0, 0, 0]), 3, "(m)")
+        fail(where, sorted(unknown)[0], data[sorted(unknown)[0]], "position, rpy or quaternion")
+    position = vector(where, "position", data.get("position", [0, 0, 0]), 3, "(m)")
     if "rpy" in data and "quaternion" in data:
-        _fail(where, "quaternion", data["quaternion"], "either rpy or quaternion, not both")
+        fail(where, "quaternion", data["quaternion"], "either rpy or quaternion, not both")
     if "quaternion" in data:
-        q = _vector(where, "quaternion", data["quaternion"], 4)
+        q = vector(where, "quaternion", data["quaternion"], 4)
         if np.linalg.norm(q) < 1e-9:
-            _fail(where, "quaternion", data["quaternion"], "a non-zero quaternion [x, y, z, w]")
+            fail(where, "quaternion", data["quaternion"], "a non-zero quaternion [x, y, z, w]")
         q = q / np.linalg.norm(q)
     else:
-        q = quaternion_from_rpy(*_vector(where, "rpy", data.get("rpy", [0, 0, 0]), 3, "(rad)"))
+        q = quaternion_from_rpy(*vector(where, "rpy", data.get("rpy", [0, 0, 0]), 3, "(rad)"))
     return Pose(position, q)
-
-
-def _check_keys(where, data, allowed):
-    for key in data:
-        if key not in allowed:
-            _fail(where, key, data[key], "one of " + ", ".join(sorted(allowed)))
 
 
 # -- sections ------------------------------------------------------------------------------------
 def _world(data) -> WorldSpec:
     where = "world"
-    data = _mapping(where, data or {}, "world")
-    _check_keys(where, data, {"gravity", "physics_rate", "substeps", "solver_iterations", "ground",
+    data = mapping(where, data or {}, "world")
+    check_keys(where, data, {"gravity", "physics_rate", "substeps", "solver_iterations", "ground",
                               "ground_height", "duration", "seed"})
     w = WorldSpec()
     if "gravity" in data:
-        w.gravity = _vector(where, "gravity", data["gravity"], 3, "(m/s^2)")
+        w.gravity = vector(where, "gravity", data["gravity"], 3, "(m/s^2)")
     if "physics_rate" in data:
-        w.physics_rate = _number(where, "physics_rate", data["physics_rate"], 10, 100000, unit="Hz")
+        w.physics_rate = number(where, "physics_rate", data["physics_rate"], 10, 100000, unit="Hz")
     if "substeps" in data:
-        w.substeps = _integer(where, "substeps", data["substeps"], 1, 100)
+        w.substeps = integer(where, "substeps", data["substeps"], 1, 100)
     if "solver_iterations" in data:
-        w.solver_iterations = _integer(where, "solver_iterations", data["solver_iterations"], 1, 10000)
+        w.solver_iterations = integer(where, "solver_iterations", data["solver_iterations"], 1, 10000)
     if "ground" in data:
-        w.ground = _bool(where, "ground", data["ground"])
+        w.ground = boolean(where, "ground", data["ground"])
     if "ground_height" in data:
-        w.ground_height = _number(where, "ground_height", data["ground_height"], -1e4, 1e4, unit="m")
+        w.ground_height = number(where, "ground_height", data["ground_height"], -1e4, 1e4, unit="m")
     if "duration" in data:
-        w.duration = _number(where, "duration", data["duration"], 0, 1e6, low_open=True, unit="s")
+        w.duration = number(where, "duration", data["duration"], 0, 1e6, low_open=True, unit="s")
     if "seed" in data:
-        w.seed = _integer(where, "seed", data["seed"], 0, 2**63 - 1)
+        w.seed = integer(where, "seed", data["seed"], 0, 2**63 - 1)
     return w
 
 
@@ -238,39 +172,39 @@ def _material(where, value):
     if isinstance(value, dict):
         value = {**OPTIONAL_MATERIAL_FIELDS, **value}      # no ion-exchanged layer, brittle, unless given
         for field in MATERIAL_FIELDS:
-            _number(where, f"material.{field}", _require(where, value, field, "every material field: "
+            number(where, f"material.{field}", require(where, value, field, "every material field: "
                                                          + ", ".join(MATERIAL_FIELDS)), unit="(SI)")
         return dict(value)
-    _fail(where, "material", value, "a preset name or a mapping of " + ", ".join(MATERIAL_FIELDS))
+    fail(where, "material", value, "a preset name or a mapping of " + ", ".join(MATERIAL_FIELDS))
 
 
 def _pane(i, data, source_dir=None) -> PaneSpec:
     where = f"panes[{i}]"
-    data = _mapping(where, data, where)
-    _check_keys(where, data, {"id", "size", "outline", "holes", "thickness", "material", "pose", "framed", "mesh"})
-    pane_id = _text(where, "id", _require(where, data, "id", "a non-empty string"))
+    data = mapping(where, data, where)
+    check_keys(where, data, {"id", "size", "outline", "holes", "thickness", "material", "pose", "framed", "mesh"})
+    pane_id = text(where, "id", require(where, data, "id", "a non-empty string"))
     if sum(key in data for key in ("size", "outline", "mesh")) > 1:
-        _fail(where, "mesh" if "mesh" in data else "outline", data.get("mesh", data.get("outline")),
+        fail(where, "mesh" if "mesh" in data else "outline", data.get("mesh", data.get("outline")),
               "one of size, outline or mesh")
     mesh, solid = _pane_mesh(where, data["mesh"], source_dir) if "mesh" in data else (None, False)
     if mesh is not None:
         lo, hi = mesh[0][:, :2].min(axis=0), mesh[0][:, :2].max(axis=0)
         outline = np.array([[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]])   # its footprint
     elif "outline" in data:
-        outline = _points(where, "outline", data["outline"], 2)
+        outline = points(where, "outline", data["outline"], 2)
     else:
-        w, h = _vector(where, "size", _require(where, data, "size", "[width, height] in m, or outline"), 2, "(m)")
+        w, h = vector(where, "size", require(where, data, "size", "[width, height] in m, or outline"), 2, "(m)")
         if w <= 0 or h <= 0:
-            _fail(where, "size", data["size"], "[width, height] > 0 (m)")
+            fail(where, "size", data["size"], "[width, height] > 0 (m)")
         outline = np.array([[-w / 2, -h / 2], [w / 2, -h / 2], [w / 2, h / 2], [-w / 2, h / 2]])
-    holes = [_points(where, f"holes[{k}]", hole, 2) for k, hole in enumerate(data.get("holes", []) or [])]
+    holes = [points(where, f"holes[{k}]", hole, 2) for k, hole in enumerate(data.get("holes", []) or [])]
     if solid and "thickness" not in data:
         thickness = _solid_thickness(*mesh)
     else:
-        thickness = _number(where, "thickness", _require(where, data, "thickness", "a number in (0, 1] m"),
+        thickness = number(where, "thickness", require(where, data, "thickness", "a number in (0, 1] m"),
                             0, 1, low_open=True, unit="m")
-    material = _material(where, _require(where, data, "material", "a preset name or custom values"))
-    framed = _bool(where, "framed", data.get("framed", True))
+    material = _material(where, require(where, data, "material", "a preset name or custom values"))
+    framed = boolean(where, "framed", data.get("framed", True))
     return PaneSpec(pane_id, outline, holes, thickness, material, _pose(f"{where}.pose", data.get("pose", {})), framed,
                     mesh, solid)
 
@@ -291,10 +225,10 @@ def _check_solid(where: str, vertices: np.ndarray, triangles: np.ndarray) -> Non
     reverse = np.isin(directed[0], edges[:, 1] * n + edges[:, 0])
     if np.any(directed[1] > 1) or not np.all(reverse):
         open_edges = int(np.count_nonzero(~reverse))
-        _fail(where, "mesh.solid", True, f"a closed, consistently oriented mesh ({open_edges} edges have no "
+        fail(where, "mesh.solid", True, f"a closed, consistently oriented mesh ({open_edges} edges have no "
               f"twin, {int(np.count_nonzero(directed[1] > 1))} are used twice the same way)")
     if not _solid_thickness(vertices, triangles) > 0:
-        _fail(where, "mesh.solid", True, "a closed mesh with outward faces (its volume comes out negative)")
+        fail(where, "mesh.solid", True, "a closed mesh with outward faces (its volume comes out negative)")
 
 
 def _pane_mesh(where: str, value: Any, source_dir: pathlib.Path | None) -> tuple[tuple[np.ndarray, np.ndarray], bool]:
@@ -302,17 +236,17 @@ def _pane_mesh(where: str, value: Any, source_dir: pathlib.Path | None) -> tuple
     closed thin solid (``solid: true``) rather than a mid-surface."""
     from glass_fracture_api import FractureError, shapes
 
-    mesh = dict(_mapping(where, value, "mesh"))
-    solid = _bool(where, "mesh.solid", mesh.pop("solid", False))
+    mesh = dict(mapping(where, value, "mesh"))
+    solid = boolean(where, "mesh.solid", mesh.pop("solid", False))
     if solid and "primitive" in mesh:
-        _fail(where, "mesh.solid", True, "false for a primitive (a mid-surface); true for a file or inline mesh")
+        fail(where, "mesh.solid", True, "false for a primitive (a mid-surface); true for a file or inline mesh")
     if "primitive" in mesh:
-        size = {k: _number(where, f"mesh.{k}", v, 0, 1e3, low_open=True, unit="m")
+        size = {k: number(where, f"mesh.{k}", v, 0, 1e3, low_open=True, unit="m")
                 for k, v in mesh.items() if k != "primitive"}
         try:
             vertices, triangles = shapes.primitive(str(mesh["primitive"]), **size)
         except FractureError as exc:
-            _fail(where, "mesh", value, str(exc))
+            fail(where, "mesh", value, str(exc))
     elif "file" in mesh:
         import trimesh
 
@@ -322,15 +256,15 @@ def _pane_mesh(where: str, value: Any, source_dir: pathlib.Path | None) -> tuple
         try:
             loaded = trimesh.load(str(path), force="mesh", process=True)
         except Exception as exc:                 # trimesh raises many kinds
-            _fail(where, "mesh.file", mesh["file"], f"a readable OBJ/STL/PLY/glTF file ({exc})")
+            fail(where, "mesh.file", mesh["file"], f"a readable OBJ/STL/PLY/glTF file ({exc})")
         vertices, triangles = np.asarray(loaded.vertices, float), np.asarray(loaded.faces, np.int64)
     else:
-        vertices = _points(where, "mesh.vertices", _require(where, mesh, "vertices", "[[x, y, z], ...] m"), 3)
-        triangles = np.asarray(_require(where, mesh, "triangles", "[[i, j, k], ...]"))
+        vertices = points(where, "mesh.vertices", require(where, mesh, "vertices", "[[x, y, z], ...] m"), 3)
+        triangles = np.asarray(require(where, mesh, "triangles", "[[i, j, k], ...]"))
         if triangles.ndim != 2 or triangles.shape[1] != 3 or triangles.min() < 0 or triangles.max() >= len(vertices):
-            _fail(where, "mesh.triangles", mesh["triangles"], f"index triples in 0..{len(vertices) - 1}")
+            fail(where, "mesh.triangles", mesh["triangles"], f"index triples in 0..{len(vertices) - 1}")
     if len(triangles) == 0:
-        _fail(where, "mesh", value, "a mesh with at least one triangle")
+        fail(where, "mesh", value, "a mesh with at least one triangle")
     vertices, triangles = np.asarray(vertices, float), np.asarray(triangles, np.int64)
     if solid:
         _check_solid(where, vertices, triangles)
@@ -341,101 +275,101 @@ def _obj_vertices(where: str, name: Any, base: pathlib.Path | None) -> np.ndarra
     """The vertices (m) of a Wavefront OBJ file (``v x y z`` lines), relative to the scene file's folder."""
     accepted = "a readable OBJ file with at least 4 vertices (m), relative to the scene file"
     if not isinstance(name, str) or not name:
-        _fail(where, "mesh.file", name, accepted)
+        fail(where, "mesh.file", name, accepted)
     path = pathlib.Path(name) if base is None else base / name
     try:
         lines = path.read_text().splitlines()
     except (OSError, UnicodeDecodeError):
-        _fail(where, "mesh.file", name, accepted)
+        fail(where, "mesh.file", name, accepted)
     try:
         points = np.array([[float(v) for v in line.split()[1:4]] for line in lines if line.startswith("v ")])
     except ValueError:
-        _fail(where, "mesh.file", name, accepted)
+        fail(where, "mesh.file", name, accepted)
     if points.ndim != 2 or len(points) < 4 or points.shape[1] != 3 or not np.all(np.isfinite(points)):
-        _fail(where, "mesh.file", name, accepted)
+        fail(where, "mesh.file", name, accepted)
     return points
 
 
 def _impactor(i, data, base=None) -> ImpactorSpec:
     where = f"impactors[{i}]"
-    data = _mapping(where, data, where)
-    _check_keys(where, data, {"id", "shape", "mass", "radius", "length", "size", "mesh", "pose", "velocity",
+    data = mapping(where, data, where)
+    check_keys(where, data, {"id", "shape", "mass", "radius", "length", "size", "mesh", "pose", "velocity",
                               "keyframes"})
-    imp_id = _text(where, "id", _require(where, data, "id", "a non-empty string"))
-    shape = _require(where, data, "shape", "sphere, box, capsule or mesh")
+    imp_id = text(where, "id", require(where, data, "id", "a non-empty string"))
+    shape = require(where, data, "shape", "sphere, box, capsule or mesh")
     if shape not in ("sphere", "box", "capsule", "mesh"):
-        _fail(where, "shape", shape, "sphere, box, capsule or mesh")
-    mass = _number(where, "mass", _require(where, data, "mass", "a number > 0 kg"), 0, 1e6, low_open=True, unit="kg")
+        fail(where, "shape", shape, "sphere, box, capsule or mesh")
+    mass = number(where, "mass", require(where, data, "mass", "a number > 0 kg"), 0, 1e6, low_open=True, unit="kg")
     size = vertices = None
     length = rounding = 0.0
     if shape in ("sphere", "capsule"):
-        radius = _number(where, "radius", _require(where, data, "radius", "a number > 0 m"), 0, 100, low_open=True,
+        radius = number(where, "radius", require(where, data, "radius", "a number > 0 m"), 0, 100, low_open=True,
                          unit="m")
         if shape == "capsule":
-            length = _number(where, "length", _require(where, data, "length", "a number >= 0 m"), 0, 100, unit="m")
+            length = number(where, "length", require(where, data, "length", "a number >= 0 m"), 0, 100, unit="m")
             rounding, radius = radius, radius + length / 2
     elif shape == "box":
-        size = _vector(where, "size", _require(where, data, "size", "[x, y, z] > 0 m"), 3, "(m)")
+        size = vector(where, "size", require(where, data, "size", "[x, y, z] > 0 m"), 3, "(m)")
         if np.any(size <= 0):
-            _fail(where, "size", data["size"], "[x, y, z] > 0 (m)")
+            fail(where, "size", data["size"], "[x, y, z] > 0 (m)")
         radius = float(np.linalg.norm(size) / 2)
     else:
-        mesh = _mapping(where, _require(where, data, "mesh", "{vertices: [[x, y, z], ...]} or {file: name.obj}"),
+        mesh = mapping(where, require(where, data, "mesh", "{vertices: [[x, y, z], ...]} or {file: name.obj}"),
                         "mesh")
         if "file" in mesh:
             vertices = _obj_vertices(where, mesh["file"], base)
         else:
-            vertices = _points(where, "mesh.vertices", _require(where, mesh, "vertices", "a list of [x, y, z] points"),
+            vertices = points(where, "mesh.vertices", require(where, mesh, "vertices", "a list of [x, y, z] points"),
                                3)
         radius = float(np.linalg.norm(vertices, axis=1).max())
     keyframes = []
     if "keyframes" in data:
         if "velocity" in data:
-            _fail(where, "velocity", data["velocity"], "either velocity or keyframes, not both")
+            fail(where, "velocity", data["velocity"], "either velocity or keyframes, not both")
         raw = data["keyframes"]
         if not isinstance(raw, list) or len(raw) < 2:
-            _fail(where, "keyframes", raw, "a list of at least 2 {time, position} keys")
+            fail(where, "keyframes", raw, "a list of at least 2 {time, position} keys")
         last = -math.inf
         for k, key in enumerate(raw):
             kw = f"{where}.keyframes[{k}]"
-            key = _mapping(kw, key, "keyframe")
-            t = _number(kw, "time", _require(kw, key, "time", "a number >= 0 s"), 0, 1e6, unit="s")
+            key = mapping(kw, key, "keyframe")
+            t = number(kw, "time", require(kw, key, "time", "a number >= 0 s"), 0, 1e6, unit="s")
             if t <= last:
-                _fail(kw, "time", t, f"a time after the previous key ({last:g} s)")
+                fail(kw, "time", t, f"a time after the previous key ({last:g} s)")
             last = t
-            keyframes.append((t, _vector(kw, "position", _require(kw, key, "position", "[x, y, z] m"), 3, "(m)")))
+            keyframes.append((t, vector(kw, "position", require(kw, key, "position", "[x, y, z] m"), 3, "(m)")))
         pose = Pose(keyframes[0][1].copy(), _pose(f"{where}.pose", data.get("pose", {})).quaternion)
         velocity = np.zeros(3)
     else:
-        pose = _pose(f"{where}.pose", _require(where, data, "pose", "{position: [x, y, z]} or keyframes"))
-        velocity = _vector(where, "velocity", data.get("velocity", [0, 0, 0]), 3, "(m/s)")
+        pose = _pose(f"{where}.pose", require(where, data, "pose", "{position: [x, y, z]} or keyframes"))
+        velocity = vector(where, "velocity", data.get("velocity", [0, 0, 0]), 3, "(m/s)")
     return ImpactorSpec(imp_id, shape, mass, radius, size, vertices, pose, velocity, keyframes, length, rounding)
 
 
 def _static(i, data) -> StaticSpec:
     where = f"static[{i}]"
-    data = _mapping(where, data, where)
-    _check_keys(where, data, {"id", "shape", "size", "mesh", "pose", "friction"})
-    sid = _text(where, "id", _require(where, data, "id", "a non-empty string"))
+    data = mapping(where, data, where)
+    check_keys(where, data, {"id", "shape", "size", "mesh", "pose", "friction"})
+    sid = text(where, "id", require(where, data, "id", "a non-empty string"))
     shape = data.get("shape", "box")
     size = vertices = None
     if shape == "box":
-        size = _vector(where, "size", _require(where, data, "size", "[x, y, z] > 0 m"), 3, "(m)")
+        size = vector(where, "size", require(where, data, "size", "[x, y, z] > 0 m"), 3, "(m)")
         if np.any(size <= 0):
-            _fail(where, "size", data["size"], "[x, y, z] > 0 (m)")
+            fail(where, "size", data["size"], "[x, y, z] > 0 (m)")
     elif shape == "mesh":
-        mesh = _mapping(where, _require(where, data, "mesh", "{vertices: ...}"), "mesh")
-        vertices = _points(where, "mesh.vertices", _require(where, mesh, "vertices", "[x, y, z] points"), 3)
+        mesh = mapping(where, require(where, data, "mesh", "{vertices: ...}"), "mesh")
+        vertices = points(where, "mesh.vertices", require(where, mesh, "vertices", "[x, y, z] points"), 3)
     else:
-        _fail(where, "shape", shape, "box or mesh")
-    friction = _number(where, "friction", data.get("friction", 0.8), 0, 10)
+        fail(where, "shape", shape, "box or mesh")
+    friction = number(where, "friction", data.get("friction", 0.8), 0, 10)
     return StaticSpec(sid, shape, size, vertices, _pose(f"{where}.pose", data.get("pose", {})), friction)
 
 
 def _list(data, key) -> list:
     value = data.get(key, []) or []
     if not isinstance(value, list):
-        _fail("scene", key, value, "a list")
+        fail("scene", key, value, "a list")
     return value
 
 
@@ -446,7 +380,7 @@ def parse_scene(data: Any, source: str = "<scene>", materials=None, source_dir=N
     """
     if not isinstance(data, dict):
         raise SceneError(f"{source}: the file must hold a mapping with world, panes, impactors, static")
-    _check_keys(source, data, {"world", "panes", "impactors", "static"})
+    check_keys(source, data, {"world", "panes", "impactors", "static"})
     try:
         scene = Scene(_world(data.get("world")), [_pane(i, p, source_dir) for i, p in enumerate(_list(data, "panes"))],
                       [_impactor(i, p, source_dir) for i, p in enumerate(_list(data, "impactors"))],
