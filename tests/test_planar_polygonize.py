@@ -7,6 +7,7 @@ import pytest
 import shapely
 
 from glass_fracture_node.core import faces as faces_mod, run
+from glass_fracture_node.core.faces import split
 from glass_fracture_node.core.planar import polygonize
 
 from conftest import make_contact
@@ -52,6 +53,23 @@ def test_numpy_faces_are_geos_polygonize_faces(networks, name):
     assert shapely.area(inside).sum() == pytest.approx(polygon.area, rel=1e-12)
     if name == "holed":                                          # the hole itself is a face, left out of the pane
         assert len(inside) == len(ours) - 1
+
+
+@pytest.mark.parametrize("outline", ["square", "holed"])
+def test_split_gives_the_faces_of_geos_polygonize(materials, monkeypatch, outline):
+    """The pane's faces from :func:`.faces.split` with the numpy faces and with GEOS polygonizing the same noded
+    network are the same polygons, corner for corner and in the same order."""
+    contact = make_contact(materials, outline=outline)
+    result = run(contact, {"radials": 600, "concentrics": 0})
+    polygon = contact.pane.polygon()
+    used = []
+    monkeypatch.setattr(faces_mod, "polygonize", lambda *a: used.append(polygonize(*a)) or used[-1])
+    ours = split(polygon, result.pattern)
+    assert used and used[0] is not None                          # the numpy faces were taken
+    monkeypatch.setattr(faces_mod, "polygonize", lambda *a: None)
+    geos = split(polygon, result.pattern)
+    assert len(ours) == len(geos) > 500
+    assert shapely.equals_exact(ours, geos, 0.0).all()
 
 
 def test_dangling_overshoots_are_dropped(networks):
