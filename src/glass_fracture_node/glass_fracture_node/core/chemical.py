@@ -45,29 +45,33 @@ def mean_fragment_area(material, central_tension: float, kinetic_energy: float, 
 
 
 def fragments(polygon: shapely.Polygon, mean_area: float, rng: np.random.Generator,
-              measure: Callable[[np.ndarray], np.ndarray] | None = None, total_area: float | None = None
-              ) -> np.ndarray:
+              measure: Callable[[np.ndarray], np.ndarray] | None = None, total_area: float | None = None,
+              sample: Callable | None = None) -> np.ndarray:
     """Pieces (shapely Polygons tiling ``polygon``) whose mean area is ``mean_area`` m^2.
 
     When ``polygon`` lies in a chart of a curved pane: ``measure(pieces)`` gives each piece's area (m^2) on
     the glass, which the split rate follows, and ``total_area`` (m^2) the glass's, which sets the piece count
-    (defaults: the chart's own areas).
+    (defaults: the chart's own areas), and ``sample(pieces, bounds, rng)`` each crack's point ((k,), (k,) m),
+    uniform over the glass of its piece (default: uniform in the piece's bounding box in the plane).
     """
     area_of = shapely.area if measure is None else measure
     total = polygon.area if total_area is None else total_area
     target = max(1, int(round(total / mean_area)))
     pieces = np.array([polygon], dtype=object)
+    areas = area_of(pieces)                     # each piece's, measured once when it is made
     for _ in range(MAX_ROUNDS):
         if len(pieces) >= target:
             break
-        areas = area_of(pieces)
         split = rng.uniform(0.0, 1.0, len(pieces)) < SPLIT_CHANCE * areas / areas.max()
         chosen = pieces[split]
         if len(chosen) == 0:
             continue
-        x0, y0, x1, y1 = shapely.bounds(chosen).T
-        px = rng.uniform(x0, x1)
-        py = rng.uniform(y0, y1)
+        x0, y0, x1, y1 = bounds = shapely.bounds(chosen).T
+        if sample is None:
+            px = rng.uniform(x0, x1)
+            py = rng.uniform(y0, y1)
+        else:
+            px, py = sample(chosen, bounds, rng)
         theta = rng.uniform(0.0, math.pi, len(chosen))
         reach = 2.0 * np.hypot(x1 - x0, y1 - y0) + 1e-9
         tx, ty = np.cos(theta) * reach, np.sin(theta) * reach
@@ -79,4 +83,5 @@ def fragments(polygon: shapely.Polygon, mean_area: float, rng: np.random.Generat
         other = shapely.difference(chosen, halves)
         parts = dicing.polygon_parts(np.concatenate([one, other]))
         pieces = np.concatenate([pieces[~split], parts])
+        areas = np.concatenate([areas[~split], area_of(parts)])
     return pieces
