@@ -32,6 +32,7 @@ from .chart import Chart, chart, insert_point
 from .curved_shards import pane_volume, shards_on_surface
 from .errors import FractureError
 from .flatten import whole
+from .geodesic_pattern import CARRY_MIN_SHARE, CARRY_SPACING
 from .glass_type import DUCTILE_ELONGATION, GlassType
 from .laminate import concat_shards
 from .model import check_impactor
@@ -40,15 +41,6 @@ from .surface import PaneSolid, Surface
 
 #: How far off the mid-surface (in thicknesses) a contact point may lie.
 MAX_OFFSET_THICKNESSES = 1.0
-#: Cracks carried past the log map's chart are densified to this many mesh edges before the exponential map.
-CARRY_SPACING = 0.25
-#: Cracks are carried past the log map's chart only when the glass it leaves out is at least this share of the
-#: pane: a strongly curved window's log map leaves out a few corner triangles (0.16 % of the benchmark window),
-#: where cracks stop a few centimetres short, while carrying costs the whole pane's flattening and a geodesic
-#: trace per crack point (8x the flat pane's time on that window instead of 3x).
-CARRY_MIN_SHARE = 0.01
-
-
 @dataclasses.dataclass
 class CurvedPane:
     """A pane given as its mid-surface mesh (pane frame, m) and a thickness (m)."""
@@ -94,7 +86,7 @@ class CurvedLayout:
     chart: Chart
     side: float                     # +1: impact on the +normal face, -1: on the other
     solid_volume: float             # m^3, of the whole pane
-    ply_charts: list | None = None  # laminates: each ply's geodesic polar chart (its pattern's coordinates)
+    ply_charts: list | None = None  # laminates: each ply's chart (its pattern's coordinates)
     polar: object = None            # cracks carried past the log map: the pattern as walked, in its polar plane
     carried_from: np.ndarray | None = None   # with ``polar``: each carried polyline's index in it
 
@@ -156,7 +148,7 @@ def run_curved(contact: CurvedContact, overrides: Mapping[str, float] | None = N
     flat = None                                 # the whole pane's chart, when cracks must walk past the log map's
     areas = surface.triangle_areas()
     left_out = float(areas[~layout_chart.inside].sum()) / float(areas.sum())
-    if plies == 1 and left_out >= CARRY_MIN_SHARE:
+    if left_out >= CARRY_MIN_SHARE:
         try:
             flat = whole(surface, source, pane.id)
             reach = max(reach, geodesic_pattern.reach(surface, source))
@@ -201,9 +193,10 @@ def run_curved(contact: CurvedContact, overrides: Mapping[str, float] | None = N
     if plies > 1:
         say(f"laminated curved pane: {plies} plies")
         layouts, ply_z, sheet_z, ply_notes = curved_laminate.lay_out(pane.surface, surface.vertices[source], normal,
-                                                                     params.values, seed, material, h, side, pane.id)
+                                                                     params.values, seed, material, h, side, pane.id,
+                                                                     flat.cut if flat is not None else None)
         t2 = time.perf_counter()
-        parts = [shards_on_surface(lay.chart, lay.faces, lay.thickness, rho) for lay in layouts]
+        parts = [lay.shards(rho) for lay in layouts]
         for i, (lay, part) in enumerate(zip(layouts, parts)):
             expected = pane_volume(lay.surface, lay.log_chart.normals, lay.thickness)
             if not math.isclose(float(part.volume.sum()), expected, rel_tol=1e-4):
@@ -212,24 +205,26 @@ def run_curved(contact: CurvedContact, overrides: Mapping[str, float] | None = N
         energy = 0.5 * contact.impactor_mass * float(velocity[2]) ** 2
         report = curved_laminate.report(layouts, parts, surface, layout_chart.normals, layout_chart, material, ply_z,
                                         sheet_z, contact.impactor_radius, energy, params["interlayer_tear_energy"],
-                                        ply_notes)
+                                        ply_notes, flat if flat is not None and flat.seam is not None else None)
         notes += report.notes
         shards = concat_shards(parts)
         patterns = [lay.pattern for lay in layouts]
         cracks = patterns[0]
         release = np.concatenate([np.r_[lay.release_time, np.zeros(len(part) - len(lay.release_time))]
                                   for lay, part in zip(layouts, parts)])
-        layout = CurvedLayout(layouts[0].log_chart, side, solid_volume, ply_charts=[lay.log_chart for lay in layouts])
+        layout = CurvedLayout(layouts[0].chart, side, solid_volume, ply_charts=[lay.chart for lay in layouts])
         check_volume = None
     elif kind == GlassType.TEMPERED:
         rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(4)[3])
         diced = curved_dicing.dice(surface, source, layout_chart, params.values, rng, pane.id)
         say(f"tempered curved pane: {diced.seeds} fragment seeds")
         t2 = time.perf_counter()
-        shards = shards_on_surface(diced.chart, diced.faces, h, rho, pane.solid)
+        shards, shard_of = shards_on_surface(diced.chart, diced.faces, h, rho, pane.solid, groups=diced.groups,
+                                             return_faces=True)
         cracks = CrackPattern([], np.zeros(0, np.uint8), diced.chart.uv[source], headings=np.zeros(0))
         patterns = [cracks]
-        release = diced.release_time
+        release = np.full(len(shards), np.inf)
+        np.minimum.at(release, shard_of, diced.release_time)     # a cell sewn across a seam: its first face's
         layout = CurvedLayout(diced.chart, side, solid_volume)
         check_volume = solid_volume
     elif kind == GlassType.CHEMICALLY_STRENGTHENED:

@@ -18,8 +18,9 @@ The same laws as a flat pane (:mod:`.dicing`), laid out in the surface's own geo
   clipped to its outline (:func:`.dicing.tessellate`). A conformal map is a similarity to first order at
   every point, so each cell is the surface's Voronoi cell to first order in (cell size x the gradient of the
   log of the map's scale); on a developable pane (a cylinder section) it is exact. A bottle's flattening is
-  cut open along a seam on its far side: the cells the seam crosses are cut along it (two shards each, sewn
-  vertex for vertex, :mod:`.seam`).
+  cut open along a seam on its far side: the seeds near it are seen from its other side too (ghosts,
+  :func:`across_seam`), so the cells the seam crosses are cut where the surface's are, and each such cell's
+  two sides are sewn back vertex for vertex into one shard (:mod:`.seam`): no line of half-cells along it.
 * **Release times.** Geodesic distance from the impact (the log map's radius inside its chart, the heat
   method's distance beyond it; Crane, Weischedel & Wardetzky, ACM TOG 2013) over the dicing front's speed.
 
@@ -49,6 +50,9 @@ from .surface import Surface
 HARD_CORE = 0.65
 #: Area-uniform candidates per wanted far-field seed.
 CANDIDATES = 8
+#: Seeds this many lattice spacings from a seam (on the glass) are seen from its other side too
+#: (:func:`across_seam`): a Voronoi cell's neighbours lie within two spacings of its seed.
+GHOST_REACH = 3.0
 
 
 @dataclasses.dataclass
@@ -59,12 +63,14 @@ class DicedLayout:
     faces: np.ndarray               # (n,) shapely Polygons in chart coordinates (m), counter-clockwise
     release_time: np.ndarray        # (n,) s
     seeds: int                      # seeds laid out (impact rings, edge row, far field)
+    groups: np.ndarray | None = None  # (n,) on a seamed chart: the cell of each face (its two sides are one shard)
 
 
 def dice(surface: Surface, source: int, log_chart: Chart, values, rng: np.random.Generator,
-         label: str = "pane") -> DicedLayout:
-    """Seeds and cells of a tempered curved pane (module doc); ``values`` the resolved parameters."""
-    flat = whole(surface, source, label)
+         label: str = "pane", path: np.ndarray | None = None) -> DicedLayout:
+    """Seeds and cells of a tempered curved pane (module doc); ``values`` the resolved parameters; ``path`` a
+    seam to cut the pane open along if it needs one (:func:`.flatten.whole`)."""
+    flat = whole(surface, source, label, path)
     flat_t = flat.surface.triangles             # the mesh's triangles, in the same order (cut open along a seam)
     n50, zone, band = values["n50"], values["dicing_impact_zone"], values["dicing_edge_band"]
     a = dicing.spacing(n50)
@@ -113,10 +119,62 @@ def dice(surface: Surface, source: int, log_chart: Chart, values, rng: np.random
     points = np.concatenate(fixed_uv + [uv_far])
     # -- cells in the flattening; slivers by the chart's typical scale
     scale = float(np.median(_uv_area(flat) / area3))
-    xy, ring_of, ring_shard, _convex, _edge = dicing.tessellate(flat.polygon, points, values["min_shard_area"] * scale)
+    ghosts, origin = across_seam(flat, points, GHOST_REACH * a) if flat.seam is not None else (np.zeros((0, 2)), None)
+    every = np.concatenate([points, ghosts])
+    depth = np.r_[dicing.boundary_distance(flat.polygon, points), np.zeros(len(ghosts))]   # (ghosts: outside)
+    xy, ring_of, ring_shard, _convex, _edge = dicing.tessellate(flat.polygon, every, values["min_shard_area"] * scale,
+                                                                depth)
     faces = _polygons(xy, ring_of, ring_shard)
+    groups = None
+    if origin is not None:                      # each face's seed: the nearest (a Voronoi cell's points are its)
+        _d, seed = cKDTree(every).query(shapely.get_coordinates(shapely.point_on_surface(faces)))
+        groups = np.where(seed < len(points), seed, np.r_[origin, 0][np.maximum(seed - len(points), 0)])
     release = geodesic_distance(surface, source, log_chart, flat, shapely.get_coordinates(shapely.centroid(faces)))
-    return DicedLayout(flat, faces, release / values["dicing_front_speed"], len(points))
+    return DicedLayout(flat, faces, release / values["dicing_front_speed"], len(points), groups)
+
+
+def across_seam(flat: Chart, points: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
+    """The seeds within ``reach`` m (on the glass) of the seam ``flat`` is cut open along, as seen from its other
+    side: (ghosts (g, 2) in ``flat``, each ghost's seed index).
+
+    Cut open, the two sides of a seam edge are two edges of the chart; the conformal map from one to the other
+    is to first order the similarity that sends the one edge onto the other. A seed near one side, sent through
+    it, lies past the other side, outside the chart, where it would be had the chart gone on across the seam:
+    Voronoi cells with these ghosts are cut by the seam where the surface's cells are, and a cell's two sides
+    (its seed's and its ghost's) are one cell on the glass, sewn back across the seam (:func:`.seam.join`).
+    """
+    seam = flat.seam
+    uv = flat.uv
+    n_opened = len(flat.surface.vertices)
+    original = np.arange(n_opened)
+    copies = len(flat.cut) - 1
+    original[n_opened - copies:] = flat.cut[:-1]
+    ends = original[seam]
+    # each seam edge's twin: the other side's edge between the same two mesh vertices, walked the other way
+    key = ends[:, 0] * n_opened + ends[:, 1]
+    twin_key = ends[:, 1] * n_opened + ends[:, 0]
+    order = np.argsort(key)
+    twin = order[np.clip(np.searchsorted(key[order], twin_key), 0, len(key) - 1)]
+    ok = key[twin] == twin_key
+    z0, z1 = (uv[seam[:, k], 0] + 1j * uv[seam[:, k], 1] for k in range(2))
+    w0, w1 = (uv[seam[twin, 1 - k], 0] + 1j * uv[seam[twin, 1 - k], 1] for k in range(2))
+    turn = (w1 - w0) / (z1 - z0)                                    # z -> w0 + turn (z - z0)
+    length3 = np.linalg.norm(flat.surface.vertices[seam[:, 1]] - flat.surface.vertices[seam[:, 0]], axis=1)
+    per_metre = np.abs(z1 - z0) / length3                           # the chart's length per metre at the edge
+    # distance (on the glass, to first order) from each seed to each seam edge
+    p = points[:, 0] + 1j * points[:, 1]
+    d = z1 - z0
+    s = np.clip(((p[:, None] - z0[None]) * np.conj(d[None])).real / np.abs(d[None]) ** 2, 0.0, 1.0)
+    gap = np.abs(p[:, None] - (z0[None] + s * d[None])) / per_metre[None]
+    gap[:, ~ok] = np.inf
+    edge = np.argmin(gap, axis=1)
+    near = np.nonzero(gap[np.arange(len(p)), edge] < reach)[0]
+    k = edge[near]
+    ghost = w0[k] + turn[k] * (p[near] - z0[k])
+    ghost = np.stack([ghost.real, ghost.imag], axis=1)
+    shapely.prepare(flat.polygon)
+    outside = ~shapely.contains_xy(flat.polygon, ghost[:, 0], ghost[:, 1])
+    return ghost[outside], near[outside]
 
 
 def geodesic_distance(surface: Surface, source: int, log_chart: Chart, chart: Chart, uv: np.ndarray) -> np.ndarray:

@@ -8,7 +8,7 @@ sheet's free shards; :mod:`.joints`). What is curved is where it is evaluated:
   with the same triangles and vertex ids (:func:`.curved_laminate.ply_surfaces`), so a point of a ply
   (triangle, barycentric) is the point of the mid-surface with the same triangle and weights; that point
   is written in the mid-surface's common chart: its geodesic polar chart when that covers the whole
-  surface, else its conformal flattening (:mod:`.flatten`), else (a pane with no flat chart) the polar chart,
+  surface, else its conformal flattening (:mod:`.flatten`; a bottle cut open along the plies' one seam), else (a pane with no flat chart) the polar chart,
   whose shards past the cut locus then get no joints (free) and a note says so. The shards past a ply's
   own chart are the union of their mesh triangles there.
 * **Surface units.** Overlaps and crack lengths are measured in the chart and scaled to the surface by the
@@ -27,7 +27,7 @@ from . import joints as flat_joints
 from .chart import Chart
 from .curved_shards import beyond_pieces
 from .errors import FractureError
-from .flatten import flatten
+from .flatten import whole
 from .joints import Joints
 
 
@@ -36,7 +36,7 @@ def common_chart(mid_chart: Chart, label: str = "pane") -> tuple[Chart, bool]:
     if mid_chart.inside.all():
         return mid_chart, True
     try:
-        return flatten(mid_chart.surface, mid_chart.source, label), True
+        return whole(mid_chart.surface, mid_chart.source, label), True
     except FractureError:
         return mid_chart, False
 
@@ -52,9 +52,11 @@ def transfer(source: Chart, uv: np.ndarray, target: Chart) -> np.ndarray:
         return uv
     tri = source.locate(uv)
     bary = source.barycentric(uv, tri)
-    corners = source.surface.triangles[tri]
-    n_target = len(target.surface.vertices)
-    corners = np.where(corners < n_target, corners, target.source)
+    if target.seam is not None and len(target.surface.triangles) == len(source.surface.triangles):
+        corners = target.surface.triangles[tri]         # cut open along one seam: the target's own sides of it
+    else:
+        corners = source.surface.triangles[tri]
+        corners = np.where(corners < len(target.surface.vertices), corners, target.source)
     return np.einsum("ik,ikj->ij", bary, target.uv[corners])
 
 
@@ -85,15 +87,16 @@ def area_scale(common: Chart, xy: np.ndarray) -> np.ndarray:
 
 def curved_joints(layouts: list, shards: list, mid_chart: Chart, ply: np.ndarray, ply_z: np.ndarray,
                   sheet_z: np.ndarray, sheet_thickness: float, bond_shard: np.ndarray, bond_sheet: np.ndarray,
-                  bond_area: np.ndarray, intact: bool, hole: np.ndarray, material, label: str = "pane"
-                  ) -> tuple[Joints, list[str]]:
+                  bond_area: np.ndarray, intact: bool, hole: np.ndarray, material, label: str = "pane",
+                  common: Chart | None = None) -> tuple[Joints, list[str]]:
     """The joints of a broken curved laminate (module doc), pivots in the pane frame (m); and notes.
 
     ``layouts`` and ``shards`` per ply (ply 0 first); the bonds as :func:`.curved_laminate.report` makes them
-    (areas m^2 on the glass); ``hole`` the tear's ring (k, 2) in ``mid_chart``.
+    (areas m^2 on the glass); ``hole`` the tear's ring (k, 2) in ``mid_chart``; ``common`` the mid-surface's chart
+    cut open along the plies' seam, if they are (else :func:`common_chart`).
     """
     notes: list[str] = []
-    common, covers = common_chart(mid_chart, label)
+    common, covers = (common, True) if common is not None else common_chart(mid_chart, label)
     polygons = np.concatenate([ply_polygons(lay, len(s), common, covers) for lay, s in zip(layouts, shards)])
     if not covers and len(polygons) > sum(len(lay.faces) for lay in layouts):
         notes.append("laminate joints: the shards past the impact's geodesic polar chart have no joints (the pane "

@@ -31,9 +31,13 @@ import math
 import numpy as np
 import shapely
 
-from . import curved_dicing, laminate
+from . import curved_dicing, geodesic_pattern, laminate
 from .chart import Chart, chart, insert_point
 from .curved_joints import curved_joints
+from .curved_radial import chart_area
+from .curved_shards import shards_on_surface
+from .errors import FractureError
+from .flatten import whole
 from .faces import merge_slivers, split
 from .pattern import CrackPattern
 from .shards import Shards
@@ -48,9 +52,24 @@ class PlyLayout:
     log_chart: Chart                # geodesic polar chart of the ply round the impact
     chart: Chart                    # the chart of ``faces`` (the log chart, or the flattening of a diced ply)
     faces: np.ndarray               # (n,) shapely Polygons in ``chart`` (m)
-    pattern: CrackPattern           # in ``log_chart`` (empty for a diced ply)
+    pattern: CrackPattern           # in ``chart`` (empty for a diced ply)
     release_time: np.ndarray        # (n,) s, per face (shards past the chart, after them, are released at 0)
     thickness: float                # m, the ply's glass
+    join_seam: bool = False         # cracks carried across a seam: the faces either side are one shard there
+    groups: np.ndarray | None = None  # (n,) faces of one cell either side of a seam (diced), or None
+
+    def shards(self, density: float):
+        """The ply's shard solids (:func:`.curved_shards.shards_on_surface`); ``faces`` and ``release_time``
+        become the shards' (a shard joined across a seam is its faces' MultiPolygon in ``chart``)."""
+        part, shard_of = shards_on_surface(self.chart, self.faces, self.thickness, density, join_seam=self.join_seam,
+                                           groups=self.groups, return_faces=True)
+        if len(self.faces) and not np.array_equal(shard_of, np.arange(len(self.faces))):
+            order = np.argsort(shard_of, kind="stable")
+            self.faces = shapely.multipolygons(self.faces[order], indices=shard_of[order])
+            release = np.full(int(shard_of.max()) + 1, np.inf)
+            np.minimum.at(release, shard_of, self.release_time)
+            self.release_time = release
+        return part
 
 
 def ply_surfaces(surface: Surface, point: np.ndarray, normal: np.ndarray, material, pane_thickness: float,
@@ -75,10 +94,11 @@ def ply_surfaces(surface: Surface, point: np.ndarray, normal: np.ndarray, materi
 
 
 def lay_out(surface: Surface, point: np.ndarray, normal: np.ndarray, values, seed: int, material,
-            pane_thickness: float, impact_side: float, label: str = "pane"
+            pane_thickness: float, impact_side: float, label: str = "pane", path: np.ndarray | None = None
             ) -> tuple[list[PlyLayout], np.ndarray, np.ndarray, list[str]]:
     """Every ply's cells (ply 0 first), the ply and sheet z ranges, and notes; see the module doc and
-    :func:`ply_surfaces` for the arguments."""
+    :func:`ply_surfaces` for the arguments. ``path``: the seam the mid-surface's one chart is cut open along
+    (:func:`.flatten.seamed`), if it is: every ply is cut open along it too, so their charts match."""
     plies, ply_z, sheet_z, h = ply_surfaces(surface, point, normal, material, pane_thickness, impact_side)
     kind = laminate.ply_kind(material, h)
     notes: list[str] = []
@@ -89,26 +109,57 @@ def lay_out(surface: Surface, point: np.ndarray, normal: np.ndarray, values, see
         impact = log_chart.uv[source]
         if kind == "tempered":
             rng = np.random.default_rng(np.random.SeedSequence(laminate.ply_seed(seed, i)).spawn(4)[3])
-            diced = curved_dicing.dice(ply_surface, source, log_chart, values, rng, label)
+            diced = curved_dicing.dice(ply_surface, source, log_chart, values, rng, label, path)
+            path = diced.chart.cut if path is None else path
             empty = CrackPattern([], np.zeros(0, np.uint8), impact, headings=np.zeros(0))
-            out.append(PlyLayout(ply_surface, log_chart, diced.chart, diced.faces, empty, diced.release_time, h))
+            out.append(PlyLayout(ply_surface, log_chart, diced.chart, diced.faces, empty, diced.release_time, h,
+                                 groups=diced.groups))
             continue
         if kind not in ("annealed", "heat_strengthened", "polymer_brittle"):
             note = f"ply glass type '{kind}' has no curved ply generator yet: spider-web pattern used"
             if note not in notes:
                 notes.append(note)
         first = out[0].pattern if out else None
-        ply = laminate.Ply(log_chart.polygon, impact, dict(values), int(seed), i, first, h, material.density, min_area)
-        cracks = laminate.spider_web_pattern(ply)
-        faces = merge_slivers(split(log_chart.polygon, cracks), min_area)
-        out.append(PlyLayout(ply_surface, log_chart, log_chart, faces, cracks, np.zeros(len(faces)), h))
+        flat = _carried_chart(ply_surface, source, log_chart, label, path)
+        if flat is None:
+            ply = laminate.Ply(log_chart.polygon, impact, dict(values), int(seed), i, first, h, material.density,
+                               min_area)
+            cracks = laminate.spider_web_pattern(ply)
+            faces = merge_slivers(split(log_chart.polygon, cracks), min_area)
+            out.append(PlyLayout(ply_surface, log_chart, log_chart, faces, cracks, np.zeros(len(faces)), h))
+            continue
+        # cracks past the log map's chart: walked in the polar plane, carried onto the whole ply's chart
+        path = flat.cut if path is None else path
+        reach = geodesic_pattern.reach(ply_surface, source)
+        ply = laminate.Ply(geodesic_pattern.domain(log_chart, reach), impact, dict(values), int(seed), i, first, h,
+                           material.density, min_area)
+        edge = float(np.sqrt(np.median(ply_surface.triangle_areas())))
+        cracks, _carried_from = geodesic_pattern.carry(laminate.spider_web_pattern(ply), log_chart, flat,
+                                                       geodesic_pattern.CARRY_SPACING * edge)
+        scale = float(np.median(chart_area(flat) / flat.surface.triangle_areas()))
+        faces = merge_slivers(split(flat.polygon, cracks), min_area * scale)
+        out.append(PlyLayout(ply_surface, log_chart, flat, faces, cracks, np.zeros(len(faces)), h,
+                             join_seam=flat.seam is not None))
     return out, ply_z, sheet_z, notes
+
+
+def _carried_chart(surface: Surface, source: int, log_chart: Chart, label: str, path) -> Chart | None:
+    """The whole ply's chart its cracks are carried onto (:mod:`.geodesic_pattern`), or None where the log map's
+    chart leaves out under :data:`.geodesic_pattern.CARRY_MIN_SHARE` of it, or the ply has no single chart (not disc-like)."""
+    areas = surface.triangle_areas()
+    if float(areas[~log_chart.inside].sum()) < geodesic_pattern.CARRY_MIN_SHARE * float(areas.sum()) and path is None:
+        return None
+    try:
+        return whole(surface, source, label, path)
+    except FractureError:
+        return None
 
 
 def report(layouts: list[PlyLayout], shards: list[Shards], surface: Surface, normals: np.ndarray, mid_chart: Chart,
            material, ply_z: np.ndarray, sheet_z: np.ndarray, impactor_radius: float, impact_energy: float,
-           tear_limit: float, notes: list[str]) -> laminate.LaminateReport:
-    """The laminate's plies, interlayer and bonds (module doc); ``shards`` per ply, in ``layouts`` order."""
+           tear_limit: float, notes: list[str], common: Chart | None = None) -> laminate.LaminateReport:
+    """The laminate's plies, interlayer and bonds (module doc); ``shards`` per ply, in ``layouts`` order;
+    ``common`` the mid-surface's chart cut open along the plies' seam, if they have one."""
     h = layouts[0].thickness
     ply = np.repeat(np.arange(len(shards)), [len(s) for s in shards]).astype(np.uint8)
     intact = impact_energy < tear_limit
@@ -129,7 +180,7 @@ def report(layouts: list[PlyLayout], shards: list[Shards], surface: Surface, nor
     bonded = np.concatenate([bonded_area(lay, s, debond) for lay, s in zip(layouts, shards)])
     bond_shard, bond_sheet, bond_area = laminate.sheet_bonds(ply, bonded, len(sheet_z))
     found, joint_notes = curved_joints(layouts, shards, mid_chart, ply, ply_z, sheet_z, t_i, bond_shard, bond_sheet,
-                                       bond_area, bool(intact), hole, material)
+                                       bond_area, bool(intact), hole, material, common=common)
     return laminate.LaminateReport(
         ply=ply, ply_z=ply_z, interlayer_z=sheet_z, interlayer_thickness=t_i, interlayer_intact=bool(intact),
         interlayer_hole=hole, interlayer_volume=float(volume),
@@ -150,7 +201,7 @@ def bonded_area(layout: PlyLayout, shards: Shards, radius: float) -> np.ndarray:
         tri = log_chart.locate(ring)
         bary = log_chart.barycentric(ring, tri)
         disc = shapely.make_valid(shapely.Polygon(np.einsum("ik,ikj->ij", bary,
-                                                            layout.chart.uv[layout.surface.triangles[tri]])))
+                                                            layout.chart.uv[layout.chart.surface.triangles[tri]])))
     faces = layout.faces
     outside = shapely.area(shapely.difference(faces, disc))
     share = np.ones(len(shards))                         # shards past the chart (beyond the cut locus): all bonded

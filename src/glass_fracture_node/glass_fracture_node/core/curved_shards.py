@@ -36,12 +36,15 @@ def pane_volume(surface: Surface, normals: np.ndarray, thickness: float) -> floa
 
 
 def shards_on_surface(layout: Chart, faces: np.ndarray, thickness: float, density: float,
-                      solid: PaneSolid | None = None, join_seam: bool = False) -> Shards:
+                      solid: PaneSolid | None = None, join_seam: bool = False, groups: np.ndarray | None = None,
+                      return_faces: bool = False):
     """The curved prisms of chart ``faces`` (oriented polygons in uv, m), plus the surface beyond the chart.
 
     On a chart cut open along a seam (:func:`.flatten.seamed`) the two sides are sewn vertex for vertex
     (:func:`.seam.sew`); ``join_seam``: the faces either side of it are one shard where they meet
-    (:func:`.seam.join`; for cracks carried across it), else the seam is a crack (the shards follow the faces).
+    (:func:`.seam.join`; for cracks carried across it; with ``groups`` (n,), only faces of one group: the two
+    sides of one cell), else the seam is a crack (the shards follow the faces). ``return_faces``: also return
+    the shard of each face (shards past the chart follow the faces').
     """
     # -- overlay: a face in the interior of one chart triangle (a chip, most diced cells) is its own piece; a
     # convex face inside the chart is clipped against its triangles in numpy (:mod:`.clip`); the others'
@@ -86,6 +89,7 @@ def shards_on_surface(layout: Chart, faces: np.ndarray, thickness: float, densit
     owner = piece_face[tri_piece]
     cap_tri = piece_tri[tri_piece]                      # the mesh triangle each cap triangle lies in
     n_faces = len(faces)
+    shard_of = np.arange(n_faces)
     # -- the surface beyond the chart: one shard per connected piece, sewn along the chart's edge
     n_chart_vertices = len(uniq)
     rim_xy = _rim_lines(layout)
@@ -101,8 +105,10 @@ def shards_on_surface(layout: Chart, faces: np.ndarray, thickness: float, densit
         seam_3d = layout.surface.vertices[layout.seam]
         cap, owner, merged, cap_tri = seam.sew(cap, owner, g_points, seam_3d, (cap_tri,))
         rim_3d = layout.surface.vertices[_rim_edges(layout)]
-        if join_seam:
-            owner, n_faces, keep = seam.join(cap, owner, g_points, seam_3d, n_faces + extra_shards)
+        if join_seam or groups is not None:
+            every = n_faces + extra_shards
+            full = None if groups is None else np.r_[groups, np.max(groups, initial=-1) + 1 + np.arange(extra_shards)]
+            owner, n_faces, keep, shard_of = seam.join(cap, owner, g_points, seam_3d, every, full)
             cap, owner, cap_tri, extra_shards = cap[keep], owner[keep], cap_tri[keep], 0
     tol = _tol(layout)
 
@@ -129,8 +135,9 @@ def shards_on_surface(layout: Chart, faces: np.ndarray, thickness: float, densit
     if solid is not None and solid.offset is not None:
         surface = layout.surface
         exact = solid.offset.exact(surface.vertices, layout.normals, surface.triangles, thickness)[cap_tri]
-    return cut_shards(g_points, g_normals, thickness, cap, owner, n_faces + extra_shards, rim_edge, density, solid,
-                      exact)
+    shards = cut_shards(g_points, g_normals, thickness, cap, owner, n_faces + extra_shards, rim_edge, density, solid,
+                        exact)
+    return (shards, shard_of[:len(faces)]) if return_faces else shards
 
 
 def conform(faces: np.ndarray, outline: shapely.Polygon, tol: float) -> np.ndarray:

@@ -84,9 +84,12 @@ def flatten(surface: Surface, source: int, label: str = "pane") -> Chart:
 SEAM_CLEARANCE = 3.0
 
 
-def whole(surface: Surface, source: int, label: str = "pane") -> Chart:
+def whole(surface: Surface, source: int, label: str = "pane", path: np.ndarray | None = None) -> Chart:
     """The whole surface in one chart: :func:`flatten`, or for a disc-like pane that flattens only with a fold or
-    a vanishing scale (a bottle: a long tube closed at one end), :func:`seamed`."""
+    a vanishing scale (a bottle: a long tube closed at one end), :func:`seamed` (along ``path`` if given: the
+    ``cut`` of another chart of a surface with the same vertex ids, such as another ply of a laminate)."""
+    if path is not None:
+        return seamed(surface, source, check_disc(surface, label), label, path)
     try:
         return flatten(surface, source, label)
     except FractureError:
@@ -94,7 +97,8 @@ def whole(surface: Surface, source: int, label: str = "pane") -> Chart:
         return seamed(surface, source, rim, label)
 
 
-def seamed(surface: Surface, source: int, rim: np.ndarray, label: str = "pane") -> Chart:
+def seamed(surface: Surface, source: int, rim: np.ndarray, label: str = "pane", path: np.ndarray | None = None
+           ) -> Chart:
     """The surface cut open along a seam far from the impact, flattened (LSCM) into one chart (m).
 
     The seam is the shortest path of mesh edges from the vertex deepest inside the surface (farthest from
@@ -104,32 +108,14 @@ def seamed(surface: Surface, source: int, rim: np.ndarray, label: str = "pane") 
     times its median, linear).
     The chart's surface is the cut-open mesh (the seam's vertices but the deepest one doubled, appended
     after the mesh's own, triangles in the same order); ``Chart.seam`` lists its new rim edges, which are
-    glass, not the pane's rim: the shards either side of it are sewn vertex for vertex (:mod:`.seam`).
+    glass, not the pane's rim: the shards either side of it are sewn vertex for vertex (:mod:`.seam`), and
+    ``Chart.cut`` the seam's path of vertex ids. A given ``path`` (rim vertex first) is used as the seam instead.
     """
-    from scipy.sparse.csgraph import dijkstra
-
     v, t = surface.vertices, surface.triangles
-    edges = np.unique(np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1), axis=0)
-    length = np.linalg.norm(v[edges[:, 1]] - v[edges[:, 0]], axis=1)
     n = len(v)
-    plain = coo_matrix((np.r_[length, length], (np.r_[edges[:, 0], edges[:, 1]], np.r_[edges[:, 1], edges[:, 0]])),
-                       shape=(n, n)).tocsr()
-    from_rim = dijkstra(plain, indices=rim, min_only=True)
-    from_impact = dijkstra(plain, indices=int(source))
-    # the seam keeps SEAM_CLEARANCE mesh edges away from the impact (a chart's impact lies inside it)
-    clear = from_impact > SEAM_CLEARANCE * float(np.median(length))
-    length = length * np.where(clear[edges].all(axis=1), 1.0, 1e9)
-    graph = coo_matrix((np.r_[length, length], (np.r_[edges[:, 0], edges[:, 1]], np.r_[edges[:, 1], edges[:, 0]])),
-                       shape=(n, n)).tocsr()
-    deep = int(np.argmax(np.where(clear, from_rim, -1.0)))
-    end = int(rim[np.argmax(from_impact[rim])])
-    _d, pred = dijkstra(graph, indices=end, return_predecessors=True)
-    path = [deep]
-    while path[-1] != end:
-        path.append(int(pred[path[-1]]))
-    path = np.array(path[::-1], np.int64)                           # rim -> deep
-    on_rim = np.isin(path, rim)
-    path = path[int(np.nonzero(on_rim)[0].max()):]                  # from where it leaves the rim
+    if path is None:
+        path = _seam_path(surface, source, rim)
+    path = np.asarray(path, np.int64)
     if int(source) in path.tolist():
         raise FractureError(f"pane '{label}': the impact lies on the seam that opens the pane into one chart")
     cut = _cut_open(t, n, path)
@@ -152,7 +138,36 @@ def seamed(surface: Surface, source: int, rim: np.ndarray, label: str = "pane") 
     on_seam[n:] = True
     boundary = opened.boundary_edges()
     seam = boundary[on_seam[boundary[:, 0]] & on_seam[boundary[:, 1]]]
-    return Chart(opened, opened.normals(), uv, int(source), np.ones(len(t), bool), polygon, seam)
+    return Chart(opened, opened.normals(), uv, int(source), np.ones(len(t), bool), polygon, seam, path)
+
+
+def _seam_path(surface: Surface, source: int, rim: np.ndarray) -> np.ndarray:
+    """The seam of :func:`seamed` (rim vertex first, the deepest vertex last), as vertex ids."""
+    from scipy.sparse.csgraph import dijkstra
+
+    v, t = surface.vertices, surface.triangles
+    n = len(v)
+    edges = np.unique(np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1), axis=0)
+    length = np.linalg.norm(v[edges[:, 1]] - v[edges[:, 0]], axis=1)
+    plain = coo_matrix((np.r_[length, length], (np.r_[edges[:, 0], edges[:, 1]], np.r_[edges[:, 1], edges[:, 0]])),
+                       shape=(n, n)).tocsr()
+    from_rim = dijkstra(plain, indices=rim, min_only=True)
+    from_impact = dijkstra(plain, indices=int(source))
+    # the seam keeps SEAM_CLEARANCE mesh edges away from the impact (a chart's impact lies inside it)
+    clear = from_impact > SEAM_CLEARANCE * float(np.median(length))
+    length = length * np.where(clear[edges].all(axis=1), 1.0, 1e9)
+    graph = coo_matrix((np.r_[length, length], (np.r_[edges[:, 0], edges[:, 1]], np.r_[edges[:, 1], edges[:, 0]])),
+                       shape=(n, n)).tocsr()
+    deep = int(np.argmax(np.where(clear, from_rim, -1.0)))
+    end = int(rim[np.argmax(from_impact[rim])])
+    _d, pred = dijkstra(graph, indices=end, return_predecessors=True)
+    path = [deep]
+    while path[-1] != end:
+        path.append(int(pred[path[-1]]))
+    path = np.array(path[::-1], np.int64)                           # rim -> deep
+    on_rim = np.isin(path, rim)
+    path = path[int(np.nonzero(on_rim)[0].max()):]                  # from where it leaves the rim
+    return path
 
 
 def _cut_open(t: np.ndarray, n: int, path: np.ndarray) -> np.ndarray:

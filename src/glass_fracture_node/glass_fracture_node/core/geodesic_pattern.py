@@ -29,6 +29,13 @@ from .chart import Chart
 from .pattern import CrackPattern
 from .surface import Surface
 
+#: Cracks carried past the log map's chart are densified to this many mesh edges before the exponential map.
+CARRY_SPACING = 0.25
+#: Cracks are carried past the log map's chart only when the glass it leaves out is at least this share of the
+#: pane: a strongly curved window's log map leaves out a few corner triangles (0.16 % of the benchmark window),
+#: where cracks stop a few centimetres short, while carrying costs the whole pane's flattening and a geodesic
+#: trace per crack point (8x the flat pane's time on that window instead of 3x).
+CARRY_MIN_SHARE = 0.01
 #: Points within this many mesh edges of the impact are lifted by the log map's chart (exact there).
 NEAR_EDGES = 2.0
 

@@ -148,9 +148,11 @@ def _split(cap, owner, extra, points, row, near_s, t_s, seam_ids, a, ab, tol):
     return cap, owner, extra, False
 
 
-def join(cap: np.ndarray, owner: np.ndarray, points: np.ndarray, segments: np.ndarray, n_owners: int):
-    """Shards across the seam made one where the seam is no crack: (owner, count, keep), owners renumbered
-    from 0, ``keep`` (C,) the cap triangles to keep (see :func:`_folds`).
+def join(cap: np.ndarray, owner: np.ndarray, points: np.ndarray, segments: np.ndarray, n_owners: int,
+         groups: np.ndarray | None = None):
+    """Shards across the seam made one where the seam is no crack: (owner, count, keep, shard of each old
+    owner), owners renumbered from 0, ``keep`` (C,) the cap triangles to keep (see :func:`_folds`).
+    ``groups`` (n_owners,), if given: only owners of one group are joined (the two sides of one cell).
 
     Two faces that share a stretch of the (sewn) seam are one piece of glass. Only pairs are joined: a face
     meeting two faces of the other side across the seam (the cracks' crossings do not match there) keeps the
@@ -172,11 +174,13 @@ def join(cap: np.ndarray, owner: np.ndarray, points: np.ndarray, segments: np.nd
     on = np.zeros(len(edges), bool)
     on[np.nonzero(across)[0][on_segments(mid, segments, tolerance(points))]] = True
     pairs = np.unique(np.sort(np.stack([e_owner[on], other[on]], axis=1), axis=1), axis=0)
+    if groups is not None:
+        pairs = pairs[groups[pairs[:, 0]] == groups[pairs[:, 1]]]
     graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n_owners, n_owners))
     _n, label = connected_components(graph, directed=False)
     present, new = np.unique(label[owner], return_inverse=True)
     new = new.astype(np.int64)
-    return new, len(present), ~_folds(cap, new)
+    return new, len(present), ~_folds(cap, new), np.searchsorted(present, label)
 
 
 def _folds(cap: np.ndarray, owner: np.ndarray) -> np.ndarray:
