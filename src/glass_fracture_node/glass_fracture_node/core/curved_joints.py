@@ -8,7 +8,8 @@ sheet's free shards; :mod:`.joints`). What is curved is where it is evaluated:
   with the same triangles and vertex ids (:func:`.curved_laminate.ply_surfaces`), so a point of a ply
   (triangle, barycentric) is the point of the mid-surface with the same triangle and weights; that point
   is written in the mid-surface's common chart: its geodesic polar chart when that covers the whole
-  surface, else its conformal flattening (:mod:`.flatten`; a bottle cut open along the plies' one seam), else (a pane with no flat chart) the polar chart,
+  surface, else its conformal flattening (:mod:`.flatten`; a bottle cut open along the plies' one seam), else
+  (a pane with no flat chart) the polar chart,
   whose shards past the cut locus then get no joints (free) and a note says so. The shards past a ply's
   own chart are the union of their mesh triangles there.
 * **Surface units.** Overlaps and crack lengths are measured in the chart and scaled to the surface by the

@@ -22,7 +22,6 @@ from .caps import cap_triangles, ccw, unique_rows
 from .chart import Chart, _component, _triangle_adjacency
 from .cut import shards as cut_shards
 from .errors import FractureError
-from .shards import Shards
 from .solid import build
 from .surface import PaneSolid, Surface
 
