@@ -1,0 +1,179 @@
+"""Bottles and globes in one chart of the whole glass (issue #10, "any glass shape"): chemically strengthened
+and laminated bottles on the bottle's chart cut open along a seam, tempered cells whole across that seam, and
+chemically strengthened glass on the lamp globe with its areas measured and drawn on the glass."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from glass_fracture_node.core import dicing, run
+from glass_fracture_node.core.curved import CurvedContact, CurvedPane
+from glass_fracture_node.core.curved_shards import pane_volume
+from glass_fracture_node.core.surface import sphere_globe
+
+from test_curved_types import BREAKS, LIBRARY, all_closed, bottle_contact, nearest, seam_samples, winding_sums
+from test_glass_types import assert_exponential_areas, ks_two
+
+
+def seam_distance(chart, points: np.ndarray) -> np.ndarray:
+    """Distance (m) from each point to the seam ``chart`` was cut open along (dense samples of its edges)."""
+    ends = chart.surface.vertices[chart.seam]
+    samples = np.concatenate([ends[:, 0] + s * (ends[:, 1] - ends[:, 0]) for s in np.linspace(0.0, 1.0, 21)])
+    return cKDTree(samples).query(points)[0]
+
+
+def no_overlap_by_the_seam(result, shards, rng_seed: int = 2) -> None:
+    """Points through the glass beside the seam lie in at most one shard, and most of them in exactly one."""
+    points = seam_samples(result, np.random.default_rng(rng_seed), 80)
+    meshes = [shards.mesh(i) for i in range(len(shards))]
+    total = winding_sums(points, meshes, shards.centroid)
+    assert np.all((np.abs(total) < 1e-6) | (np.abs(total - 1.0) < 1e-6))
+    assert np.mean(np.abs(total - 1.0) < 1e-6) > 0.6
+
+
+# ---------------------------------------------------------------- chemically strengthened
+
+def test_chemically_strengthened_bottle_fragments_all_over_its_seamed_chart():
+    """It used to fragment in the impact's polar chart only, the far side one shard: now the whole bottle, cut
+    open along its seam, with the flat pane's exponential areas on the glass."""
+    contact = bottle_contact("aluminosilicate_chem")
+    contact.pane.thickness = 0.002
+    contact.velocity = 0.5 * np.asarray(contact.velocity)
+    result = run(contact, BREAKS)
+    chart = result.layout.chart
+    assert chart.seam is not None and chart.inside.all()
+    assert not any("polar chart" in note for note in result.notes)
+    shards = result.shards
+    assert math.isclose(float(shards.volume.sum()), result.layout.solid_volume, rel_tol=1e-6)
+    assert all_closed(shards)
+    assert_exponential_areas(result)
+    far = shards.centroid[:, 0] < -0.02                         # the impact is at x = +0.035
+    assert far.sum() > 300 and shards.area[far].max() < 10 * result.parameters["fragment_area"]
+    no_overlap_by_the_seam(result, shards)
+
+
+def test_chemically_strengthened_lamp_globe_areas_are_exponential():
+    """The globe's flattening scales area 300-fold (it failed the KS test): areas and crack points measured on the
+    glass, triangle by triangle, give the exponential law there too."""
+    surface = sphere_globe(0.15, 0.05, 0.015)
+    p, n = nearest(surface, point=(0.15, 0.0, 0.0))
+    h = 0.002
+    contact = CurvedContact(CurvedPane(surface, h, LIBRARY.get_preset("aluminosilicate_chem")), p + 0.5 * h * n,
+                            -6.0 * n, 0.0163, 0.008, seed=1)
+    result = run(contact, BREAKS)
+    ratio = result.layout.chart.surface.triangle_areas() / _chart_areas(result.layout.chart)
+    assert ratio.max() > 100 * ratio.min()                       # the chart's scale does vary that much
+    assert any("bend on the glass" in note for note in result.notes)
+    assert math.isclose(float(result.shards.volume.sum()), result.layout.solid_volume, rel_tol=1e-6)
+    assert all_closed(result.shards)
+    assert_exponential_areas(result)
+
+
+def _chart_areas(chart) -> np.ndarray:
+    c = chart.uv[chart.surface.triangles]
+    return 0.5 * np.abs((c[:, 1, 0] - c[:, 0, 0]) * (c[:, 2, 1] - c[:, 0, 1])
+                        - (c[:, 1, 1] - c[:, 0, 1]) * (c[:, 2, 0] - c[:, 0, 0]))
+
+
+# ---------------------------------------------------------------- laminated
+
+@pytest.fixture(scope="module")
+def laminated_bottle():
+    contact = bottle_contact("laminated")
+    contact.pane.thickness = 0.007
+    return run(contact, BREAKS)
+
+
+def test_laminated_bottle_plies_break_all_over_one_seamed_chart(laminated_bottle):
+    """Both plies are cut open along the one seam (the mid-surface's), their cracks carried past the cut locus
+    across it; each ply's shards are closed and fill the ply."""
+    result = laminated_bottle
+    charts = result.layout.ply_charts
+    assert all(chart.seam is not None for chart in charts)
+    assert np.array_equal(charts[0].cut, charts[1].cut)
+    lam, shards = result.laminate, result.shards
+    assert all_closed(shards)
+    for k, chart in enumerate(charts):
+        mine = lam.ply == k
+        h = float(np.diff(lam.ply_z[k])[0])
+        expected = pane_volume(chart.surface, chart.normals, h)
+        assert math.isclose(float(shards.volume[mine].sum()), expected, rel_tol=1e-6), k
+        far = mine & (shards.centroid[:, 0] < -0.02)
+        assert far.sum() > 50                                    # the far side broke too (not one shard)
+        assert shards.area[far].max() < 0.1 * shards.area[mine].sum()
+    ply0 = np.nonzero(lam.ply == 0)[0]
+    sub = _subset(shards, ply0)
+    no_overlap_by_the_seam(result, sub)
+
+
+def test_laminated_bottle_joints_bond_shards_of_both_plies_on_both_sides(laminated_bottle):
+    lam, shards = laminated_bottle.laminate, laminated_bottle.shards
+    joints = lam.joints
+    across = lam.ply[joints.a] != lam.ply[joints.b]
+    assert across.sum() > 0.5 * len(shards)
+    n = len(shards)
+    graph = coo_matrix((np.ones(len(joints.a)), (joints.a, joints.b)), shape=(n, n))
+    _count, label = connected_components(graph, directed=False)
+    bonded = np.unique(lam.bond_shard)
+    assert len(bonded) > 0.9 * n
+    assert len(np.unique(label[bonded])) == 1                    # one sheet holds every bonded shard
+    far = bonded[shards.centroid[bonded, 0] < -0.02]
+    assert len(far) > 100 and set(lam.ply[far].tolist()) == {0, 1}
+    assert joints.area.min() > 0.0 and np.all(np.isfinite(joints.pivot))
+
+
+def _subset(shards, ids):
+    """A view with the meshes and centroids of shards ``ids`` (what the overlap check reads)."""
+    class View:
+        centroid = shards.centroid[ids]
+
+        def __len__(self):
+            return len(ids)
+
+        def mesh(self, i):
+            return shards.mesh(int(ids[i]))
+    return View()
+
+
+# ---------------------------------------------------------------- tempered: no half-cells along the seam
+
+def test_tempered_bottle_cells_are_whole_across_the_seam():
+    """Cells the seam crosses are whole cells on the glass (seeds seen from the seam's other side, the two sides
+    of a cell sewn into one shard): the cells along the seam are sized as elsewhere, not a line of half-cells
+    (measured without the ghosts: a tenth of them under half a cell, the lowest decile at 0.55 of a cell)."""
+    result = run(bottle_contact("fully_tempered"), BREAKS)
+    shards, chart = result.shards, result.layout.chart
+    assert chart.seam is not None
+    assert math.isclose(float(shards.volume.sum()), result.layout.solid_volume, rel_tol=1e-10)
+    assert all_closed(shards) and np.all(np.isfinite(result.release_time))
+    lam, a = dicing.intensity(result.parameters["n50"]), dicing.spacing(result.parameters["n50"])
+    x, z = shards.centroid[:, 0], shards.centroid[:, 2]
+    body = (x < 0.0) & (z > 0.01) & (z < 0.19)
+    d = seam_distance(chart, shards.centroid)
+    near, far = body & (d < 0.7 * a), body & (d > 2.0 * a)
+    assert near.sum() > 30 and far.sum() > 300
+    cell = shards.area * lam
+    assert np.mean(cell[near] < 0.5) <= np.mean(cell[far] < 0.5) + 0.02
+    assert np.percentile(cell[near], 10) > 0.9 * np.percentile(cell[far], 10)
+    assert cell[near].std() / cell[near].mean() < 1.3 * cell[far].std() / cell[far].mean()
+    na, nb = near.sum(), far.sum()
+    assert ks_two(cell[near], cell[far]) < 1.63 * math.sqrt((na + nb) / (na * nb))
+    # some shards are sewn across the seam: their vertices lie on both sides of it, well off it
+    ends = chart.surface.vertices[chart.seam]
+    tangent = ends[:, 1] - ends[:, 0]
+    across_dir = np.cross(tangent, chart.normals[chart.seam[:, 0]])
+    across_dir /= np.linalg.norm(across_dir, axis=1)[:, None]
+    mid = cKDTree(0.5 * (ends[:, 0] + ends[:, 1]))
+    spanning = 0
+    for i in np.nonzero(near)[0]:
+        v, _t = shards.mesh(i)
+        k = mid.query(v)[1]
+        side = np.einsum("ij,ij->i", v - ends[k, 0], across_dir[k])
+        spanning += int(side.min() < -0.25 * a and side.max() > 0.25 * a)
+    assert spanning > 10
