@@ -177,3 +177,51 @@ def test_tempered_bottle_cells_are_whole_across_the_seam():
         side = np.einsum("ij,ij->i", v - ends[k, 0], across_dir[k])
         spanning += int(side.min() < -0.25 * a and side.max() > 0.25 * a)
     assert spanning > 10
+
+
+# ---------------------------------------------------------------- a tube open at both ends
+
+def tube(radius: float = 0.05, height: float = 0.2, edge: float = 0.01):
+    """A cylinder shell with no bottom and no top (m), its axis z."""
+    from glass_fracture_api import shapes
+    from glass_fracture_node.core.surface import Surface
+    rings = int(round(height / edge)) + 1
+    around = int(round(2 * math.pi * radius / edge)) + 1
+    v, t = shapes.revolve(np.full(rings, radius), np.linspace(height, 0.0, rings),
+                          np.linspace(0.0, 2 * math.pi, around), closed=True)
+    return Surface(v, t)
+
+
+@pytest.mark.parametrize("material", ["annealed_soda_lime", "fully_tempered", "aluminosilicate_chem"])
+def test_a_tube_open_at_both_ends_breaks_all_over(material):
+    """A tube used to be refused (tempered) or to break in the impact's polar chart only: now it is cut open from
+    rim to rim on its far side, and its shards are closed, fill it, and cover its far side."""
+    from test_curved_types import contact_on
+    surface = tube()
+    p, n = nearest(surface, point=(0.05, 0.0, 0.1))
+    contact = contact_on(surface, 0.003, material, p, n)
+    if material == "aluminosilicate_chem":
+        contact.pane.thickness = 0.002
+        contact.velocity = 0.5 * np.asarray(contact.velocity)
+    result = run(contact, BREAKS)
+    chart = result.layout.chart
+    assert chart.seam is not None and chart.inside.all()
+    assert not any("cut locus" in note or "polar chart" in note for note in result.notes)
+    shards = result.shards
+    assert math.isclose(float(shards.volume.sum()), result.layout.solid_volume, rel_tol=1e-6)
+    assert all_closed(shards)
+    far = shards.centroid[:, 0] < -0.03                          # the impact is at x = +0.05
+    assert far.sum() >= 5
+    if material == "annealed_soda_lime":                         # radials carried past the cut locus to the far side
+        assert result.layout.polar is not None
+        assert min(float(chart.lift(line)[0][:, 0].min()) for line in result.pattern.polylines) < -0.03
+    else:                                                        # fragments all over
+        assert shards.area[far].max() < 0.01 * shards.area.sum()
+    if material == "fully_tempered":
+        lam = dicing.intensity(result.parameters["n50"])
+        z = shards.centroid[:, 2]
+        body = far & (z > 0.04) & (z < 0.16)                     # (the rims' edge bands have larger cells)
+        assert body.sum() / shards.area[body].sum() == pytest.approx(lam, rel=0.1)
+    if material == "aluminosilicate_chem":
+        assert_exponential_areas(result)
+    no_overlap_by_the_seam(result, shards)

@@ -213,8 +213,10 @@ def test_flattening_is_isometric_on_a_cylinder_and_refuses_a_tube_or_a_bottle():
     opened = whole(bottle_surface, 0)                          # cut open along a seam it flattens with no fold
     assert opened.seam is not None and opened.polygon.is_valid
     assert len(opened.surface.vertices) == len(bottle_surface.vertices) + len(opened.seam) // 2
-    with pytest.raises(FractureError, match="topology of a disc"):
-        whole(Surface(v, t), 0)                                # a tube open at both ends: not cut open (yet)
+    tube = whole(Surface(v, t), 0)                             # a tube open at both ends: cut from rim to rim
+    assert tube.seam is not None and tube.polygon.is_valid
+    assert len(tube.surface.vertices) == len(v) + len(tube.seam) // 2 + 1      # every seam vertex doubled
+    assert np.array_equal(tube.copied, tube.cut)
 
 
 # ---------------------------------------------------------------- laminated: the doubly curved windshield

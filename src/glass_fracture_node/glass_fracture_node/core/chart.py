@@ -36,6 +36,7 @@ class Chart:
     polygon: shapely.Polygon        # union of the chart triangles in uv (m)
     seam: np.ndarray | None = None  # (S, 2) directed rim edges of ``surface`` that a seam cut open: glass, not rim
     cut: np.ndarray | None = None   # with ``seam``: the seam as a path of the uncut mesh's vertex ids (rim first)
+    copied: np.ndarray | None = None  # with ``seam``: the uncut mesh's vertex of each vertex appended by the cut
 
     def lift(self, uv: np.ndarray, triangle: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Mid-surface points (m) and normals of chart points ``uv`` (K, 2): barycentric in their triangle.

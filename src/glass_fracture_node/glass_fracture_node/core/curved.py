@@ -152,7 +152,7 @@ def run_curved(contact: CurvedContact, overrides: Mapping[str, float] | None = N
         try:
             flat = whole(surface, source, pane.id)
             reach = max(reach, geodesic_pattern.reach(surface, source))
-        except FractureError:                   # not disc-like (a tube open at both ends): cracks stop at the cut locus
+        except FractureError:                   # neither disc-like nor a tube (two rims, say, or a handle)
             flat = None
     params = derive(material, h_break, velocity, contact.impactor_mass, contact.impactor_radius, reach,
                     pane.framed, overrides, pane_area=pane.surface.area(), bending_thickness=h_break * plies, laws=laws)
@@ -247,9 +247,9 @@ def run_curved(contact: CurvedContact, overrides: Mapping[str, float] | None = N
             notes.append(f"cracks stop at the cut locus of the impact's geodesic polar chart, which leaves out "
                          f"{100 * left_out:.2g} % of the glass (under {100 * CARRY_MIN_SHARE:g} %: not carried past)")
         elif flat is None and left_out > 0.0:
-            notes.append("cracks stop at the cut locus: the pane has no single flat chart (it is not disc-like, "
-                         "such as a tube open at both ends), so they are laid out in the impact's geodesic polar "
-                         "chart only")
+            notes.append("cracks stop at the cut locus: the pane has no single flat chart (it is neither disc-like "
+                         "nor a tube open at both ends), so they are laid out in the impact's geodesic polar chart "
+                         "only")
         edge = float(np.sqrt(np.median(surface.triangle_areas())))
         radial = curved_radial.lay_out(layout_chart, flat, reach, params.values, seed, CARRY_SPACING * edge)
         t2 = time.perf_counter()

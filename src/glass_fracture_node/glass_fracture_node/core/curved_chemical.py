@@ -22,7 +22,7 @@ import dataclasses
 import numpy as np
 import shapely
 
-from . import chemical
+from . import chemical, clip
 from .chart import Chart, _triangle_adjacency
 from .errors import FractureError
 from .faces import merge_slivers
@@ -55,15 +55,15 @@ def fragment(log_chart: Chart, flat: Chart | None, mean_area: float, min_area: f
         try:
             flat = whole(log_chart.surface, log_chart.source, label)
         except FractureError:
-            notes.append("chemically strengthened curved pane with no single flat chart (not disc-like: a tube open at "
-                         "both ends): "
-                         "fragments laid out in the impact's geodesic polar chart; the glass past its cut locus "
-                         "stays whole")
+            notes.append("chemically strengthened curved pane with no single flat chart (neither disc-like nor a "
+                         "tube open at both ends): fragments laid out in the impact's geodesic polar chart; the glass "
+                         "past its cut locus stays whole")
     layout = flat if flat is not None else log_chart
     inside = np.nonzero(layout.inside)[0]
     tris = layout.surface.triangles[inside]
     glass_per_chart = layout.surface.triangle_areas()[inside] / np.maximum(chart_area(layout)[inside], 1e-300)
-    triangles = shapely.polygons(layout.uv[tris])
+    corners = layout.uv[tris]                           # counter-clockwise (an unfolded chart)
+    triangles = shapely.polygons(corners)
     tree = shapely.STRtree(triangles)
     note = scale_note(layout, mean_area)
     if note:
@@ -73,8 +73,33 @@ def fragment(log_chart: Chart, flat: Chart | None, mean_area: float, min_area: f
         """Each piece's area on the glass (m^2): its chart area in each chart triangle times that triangle's
         area scale (the map is affine in a triangle: exact)."""
         piece, tri = tree.query(pieces)
-        share = shapely.area(shapely.intersection(pieces[piece], triangles[tri]))
-        return np.bincount(piece, weights=share * glass_per_chart[tri], minlength=len(pieces))
+        out = np.zeros(len(pieces))
+        # convex pieces (most) clipped against their triangles in numpy (:mod:`.clip`), the others by GEOS
+        xy, ring_of = shapely.get_coordinates(shapely.get_exterior_ring(pieces), return_index=True)
+        last = np.r_[ring_of[1:] != ring_of[:-1], True]
+        xy, ring_of = xy[~last], ring_of[~last]
+        start, count = clip.packed_rings(xy, ring_of, len(pieces))
+        convex, order = clip.convex_ccw(xy, start, count)
+        convex &= shapely.get_num_interior_rings(pieces) == 0
+        fast = convex[piece]
+        if fast.any():
+            pxy, pcount, ppair, ok = clip.clip(xy[order], start, count, corners, piece[fast], tri[fast],
+                                               shapely.area(pieces))
+            ring = np.repeat(np.arange(len(pcount)), pcount)
+            first = np.cumsum(pcount) - pcount
+            nxt = first[ring] + (np.arange(len(ring)) - first[ring] + 1) % pcount[ring]
+            area = 0.5 * np.bincount(ring, weights=pxy[:, 0] * pxy[nxt, 1] - pxy[nxt, 0] * pxy[:, 1],
+                                     minlength=len(pcount))
+            pair_piece, pair_tri = piece[fast][ppair], tri[fast][ppair]
+            np.add.at(out, pair_piece, area * glass_per_chart[pair_tri])
+            fast &= ok[piece]
+            out[~ok & convex] = 0.0
+        slow = ~fast
+        if slow.any():
+            sp, st = piece[slow], tri[slow]
+            share = shapely.area(shapely.intersection(pieces[sp], triangles[st]))
+            np.add.at(out, sp, share * glass_per_chart[st])
+        return out
 
     def sample(pieces: np.ndarray, bounds: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """A point per piece uniform over the glass in its box, as the flat pane's is uniform in the box: drawn in

@@ -147,8 +147,7 @@ def across_seam(flat: Chart, points: np.ndarray, reach: float) -> tuple[np.ndarr
     uv = flat.uv
     n_opened = len(flat.surface.vertices)
     original = np.arange(n_opened)
-    copies = len(flat.cut) - 1
-    original[n_opened - copies:] = flat.cut[:-1]
+    original[n_opened - len(flat.copied):] = flat.copied
     ends = original[seam]
     # each seam edge's twin: the other side's edge between the same two mesh vertices, walked the other way
     key = ends[:, 0] * n_opened + ends[:, 1]

@@ -146,7 +146,7 @@ def lay_out(surface: Surface, point: np.ndarray, normal: np.ndarray, values, see
 def _carried_chart(surface: Surface, source: int, log_chart: Chart, label: str, path) -> Chart | None:
     """The whole ply's chart its cracks are carried onto (:mod:`.geodesic_pattern`), or None where the log map's
     chart leaves out under :data:`.geodesic_pattern.CARRY_MIN_SHARE` of it (and no seam is given), or the ply has no
-    single chart (not disc-like)."""
+    single chart (neither disc-like nor a tube open at both ends)."""
     areas = surface.triangle_areas()
     if float(areas[~log_chart.inside].sum()) < geodesic_pattern.CARRY_MIN_SHARE * float(areas.sum()) and path is None:
         return None

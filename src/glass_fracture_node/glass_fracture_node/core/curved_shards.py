@@ -165,7 +165,13 @@ def conform(faces: np.ndarray, outline: shapely.Polygon, tol: float) -> np.ndarr
         return faces
     loose = np.unique(seg_face[once])
     out = faces.copy()
-    out[loose] = shapely.snap(faces[loose], shapely.multipoints(seg[once].reshape(-1, 2)), tol)
+    # each loose face snapped to the corners within tol of it (the others are out of reach of the snap)
+    corners = seg[once].reshape(-1, 2)
+    face, corner = shapely.STRtree(shapely.points(corners)).query(faces[loose], predicate="dwithin", distance=tol)
+    order = np.lexsort((corner, face))
+    face, corner = face[order], corner[order]
+    have, which = np.unique(face, return_inverse=True)
+    out[loose[have]] = shapely.snap(faces[loose[have]], shapely.multipoints(corners[corner], indices=which), tol)
     return out
 
 

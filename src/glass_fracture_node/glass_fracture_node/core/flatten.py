@@ -11,7 +11,8 @@ circle (Floater, "Mean value coordinates", CAGD 2003), which cannot fold, is use
 
 The result is a :class:`.chart.Chart` whose ``inside`` is every triangle: the curved pipeline's overlay and
 lifting work on it unchanged. A long tube closed at one end (a bottle) has no such map (its base shrinks
-past double precision); it is flattened cut open along a seam (:func:`seamed`), sewn back by :mod:`.seam`.
+past double precision); it is flattened cut open along a seam (:func:`seamed`), sewn back by :mod:`.seam`, and
+so is a tube open at both ends (two rims: an annulus, no flattening at all), cut from rim to rim.
 """
 
 from __future__ import annotations
@@ -49,12 +50,21 @@ def rim_loops(surface: Surface) -> list[np.ndarray]:
     return loops
 
 
-def check_disc(surface: Surface, label: str = "pane") -> np.ndarray:
-    """The rim loop of a disc-like surface (one rim, Euler characteristic 1), or FractureError naming what is not."""
+def euler_characteristic(surface: Surface) -> int:
+    """V - E + F of the mesh (1: a disc, 0: a tube open at both ends)."""
     t = surface.triangles
     edges = np.unique(np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1), axis=0)
-    used = len(np.unique(t))
-    euler = used - len(edges) + len(t)
+    return len(np.unique(t)) - len(edges) + len(t)
+
+
+def is_tube(surface: Surface) -> bool:
+    """Is the surface a tube open at both ends (two rim loops, Euler characteristic 0: an annulus)?"""
+    return len(rim_loops(surface)) == 2 and euler_characteristic(surface) == 0
+
+
+def check_disc(surface: Surface, label: str = "pane") -> np.ndarray:
+    """The rim loop of a disc-like surface (one rim, Euler characteristic 1), or FractureError naming what is not."""
+    euler = euler_characteristic(surface)
     loops = rim_loops(surface)
     if len(loops) != 1 or euler != 1:
         raise FractureError(f"pane '{label}': a pattern over the whole curved pane needs a mesh with the topology of a "
@@ -86,8 +96,11 @@ SEAM_CLEARANCE = 3.0
 
 def whole(surface: Surface, source: int, label: str = "pane", path: np.ndarray | None = None) -> Chart:
     """The whole surface in one chart: :func:`flatten`, or for a disc-like pane that flattens only with a fold or
-    a vanishing scale (a bottle: a long tube closed at one end), :func:`seamed` (along ``path`` if given: the
-    ``cut`` of another chart of a surface with the same vertex ids, such as another ply of a laminate)."""
+    a vanishing scale (a bottle: a long tube closed at one end), and for a tube open at both ends, :func:`seamed`
+    (along ``path`` if given: the ``cut`` of another chart of a surface with the same vertex ids, such as another
+    ply of a laminate)."""
+    if is_tube(surface):
+        return seamed(surface, source, None, label, path)
     if path is not None:
         return seamed(surface, source, check_disc(surface, label), label, path)
     try:
@@ -97,8 +110,8 @@ def whole(surface: Surface, source: int, label: str = "pane", path: np.ndarray |
         return seamed(surface, source, rim, label)
 
 
-def seamed(surface: Surface, source: int, rim: np.ndarray, label: str = "pane", path: np.ndarray | None = None
-           ) -> Chart:
+def seamed(surface: Surface, source: int, rim: np.ndarray | None, label: str = "pane",
+           path: np.ndarray | None = None) -> Chart:
     """The surface cut open along a seam far from the impact, flattened (LSCM) into one chart (m).
 
     The seam is the shortest path of mesh edges from the vertex deepest inside the surface (farthest from
@@ -110,16 +123,19 @@ def seamed(surface: Surface, source: int, rim: np.ndarray, label: str = "pane", 
     after the mesh's own, triangles in the same order); ``Chart.seam`` lists its new rim edges, which are
     glass, not the pane's rim: the shards either side of it are sewn vertex for vertex (:mod:`.seam`), and
     ``Chart.cut`` the seam's path of vertex ids. A given ``path`` (rim vertex first) is used as the seam instead.
+    A tube open at both ends (``rim`` None) is cut along the shortest path from one rim to the other's vertex
+    farthest from the impact (every vertex of it doubled, both ends being on the rim): it unrolls into a band.
     """
     v, t = surface.vertices, surface.triangles
     n = len(v)
+    through = rim is None                       # a tube: the seam runs from rim to rim
     if path is None:
-        path = _seam_path(surface, source, rim)
+        path = _tube_path(surface, source) if through else _seam_path(surface, source, rim)
     path = np.asarray(path, np.int64)
     if int(source) in path.tolist():
         raise FractureError(f"pane '{label}': the impact lies on the seam that opens the pane into one chart")
-    cut = _cut_open(t, n, path)
-    copies = path[:-1]
+    cut = _cut_open(t, n, path, through)
+    copies = path if through else path[:-1]
     opened = Surface(np.vstack([v, v[copies]]), cut, np.vstack([surface.normals(), surface.normals()[copies]]))
     loops = rim_loops(opened)
     if len(loops) != 1:
@@ -138,26 +154,55 @@ def seamed(surface: Surface, source: int, rim: np.ndarray, label: str = "pane", 
     on_seam[n:] = True
     boundary = opened.boundary_edges()
     seam = boundary[on_seam[boundary[:, 0]] & on_seam[boundary[:, 1]]]
-    return Chart(opened, opened.normals(), uv, int(source), np.ones(len(t), bool), polygon, seam, path)
+    return Chart(opened, opened.normals(), uv, int(source), np.ones(len(t), bool), polygon, seam, path, copies)
 
 
-def _seam_path(surface: Surface, source: int, rim: np.ndarray) -> np.ndarray:
-    """The seam of :func:`seamed` (rim vertex first, the deepest vertex last), as vertex ids."""
+def _graphs(surface: Surface, source: int):
+    """The mesh's edge graph (csr, edge lengths m), the same with edges near the impact barred (within
+    :data:`SEAM_CLEARANCE` mesh edges), distances from the impact (m), and which vertices are clear of it."""
     from scipy.sparse.csgraph import dijkstra
 
     v, t = surface.vertices, surface.triangles
     n = len(v)
     edges = np.unique(np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1), axis=0)
     length = np.linalg.norm(v[edges[:, 1]] - v[edges[:, 0]], axis=1)
-    plain = coo_matrix((np.r_[length, length], (np.r_[edges[:, 0], edges[:, 1]], np.r_[edges[:, 1], edges[:, 0]])),
-                       shape=(n, n)).tocsr()
-    from_rim = dijkstra(plain, indices=rim, min_only=True)
+
+    def graph(w):
+        return coo_matrix((np.r_[w, w], (np.r_[edges[:, 0], edges[:, 1]], np.r_[edges[:, 1], edges[:, 0]])),
+                          shape=(n, n)).tocsr()
+
+    plain = graph(length)
     from_impact = dijkstra(plain, indices=int(source))
-    # the seam keeps SEAM_CLEARANCE mesh edges away from the impact (a chart's impact lies inside it)
     clear = from_impact > SEAM_CLEARANCE * float(np.median(length))
-    length = length * np.where(clear[edges].all(axis=1), 1.0, 1e9)
-    graph = coo_matrix((np.r_[length, length], (np.r_[edges[:, 0], edges[:, 1]], np.r_[edges[:, 1], edges[:, 0]])),
-                       shape=(n, n)).tocsr()
+    return plain, graph(length * np.where(clear[edges].all(axis=1), 1.0, 1e9)), from_impact, clear
+
+
+def _tube_path(surface: Surface, source: int) -> np.ndarray:
+    """The seam of a tube open at both ends: the shortest path from one rim loop to the other's vertex farthest
+    from the impact, clear of the impact (rim vertex first, ending on the other rim), as vertex ids."""
+    from scipy.sparse.csgraph import dijkstra
+
+    first, second = rim_loops(surface)
+    _plain, graph, from_impact, _clear = _graphs(surface, source)
+    end = int(second[np.argmax(from_impact[second])])
+    dist, pred = dijkstra(graph, indices=end, return_predecessors=True)
+    start = int(first[np.argmin(dist[first])])
+    path = [start]
+    while path[-1] != end:
+        path.append(int(pred[path[-1]]))
+    path = np.array(path, np.int64)
+    # from where it leaves the first rim to where it first meets the second
+    on_first, on_second = np.isin(path, first), np.isin(path, second)
+    path = path[int(np.nonzero(on_first)[0].max()):]
+    return path[:int(np.nonzero(np.isin(path, second))[0].min()) + 1] if on_second.any() else path
+
+
+def _seam_path(surface: Surface, source: int, rim: np.ndarray) -> np.ndarray:
+    """The seam of :func:`seamed` (rim vertex first, the deepest vertex last), as vertex ids."""
+    from scipy.sparse.csgraph import dijkstra
+
+    plain, graph, from_impact, clear = _graphs(surface, source)
+    from_rim = dijkstra(plain, indices=rim, min_only=True)
     deep = int(np.argmax(np.where(clear, from_rim, -1.0)))
     end = int(rim[np.argmax(from_impact[rim])])
     _d, pred = dijkstra(graph, indices=end, return_predecessors=True)
@@ -170,32 +215,56 @@ def _seam_path(surface: Surface, source: int, rim: np.ndarray) -> np.ndarray:
     return path
 
 
-def _cut_open(t: np.ndarray, n: int, path: np.ndarray) -> np.ndarray:
+def _cut_open(t: np.ndarray, n: int, path: np.ndarray, through: bool = False) -> np.ndarray:
     """Triangles with the seam ``path`` (rim vertex first) cut open: the triangles left of it take copies
-    ``n + k`` of its vertices ``path[k]`` (all but the last, where the seam ends inside the glass)."""
+    ``n + k`` of its vertices ``path[k]`` (all but the last, where the seam ends inside the glass; ``through``:
+    all, the seam running from rim to rim).
+
+    Round each seam vertex, its triangles' corners there are joined across the edges through it that are not
+    seam edges; the seam splits them into two wedges, and the wedge of the triangle left of the seam's edge
+    leaving the vertex (arriving, at a through seam's last) takes the copy.
+    """
     from scipy.sparse.csgraph import connected_components
 
     out = t.copy()
-    seam_keys = set((np.minimum(path[:-1], path[1:]) * n + np.maximum(path[:-1], path[1:])).tolist())
-    directed = np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]])
-    tri_of = dict(zip((directed[:, 0] * n + directed[:, 1]).tolist(), np.tile(np.arange(len(t)), 3).tolist()))
-    left = {tri_of[int(a) * n + int(b)] for a, b in zip(path[:-1], path[1:])}
-    for k, p in enumerate(path[:-1].tolist()):
-        fan = np.nonzero(np.any(t == p, axis=1))[0]
-        # fan triangles joined across their edges through p that are not seam edges: the two sides
-        i, j = np.triu_indices(len(fan), 1)
-        rows = []
-        for a, b in zip(i.tolist(), j.tolist()):
-            shared = np.intersect1d(t[fan[a]], t[fan[b]])
-            if len(shared) == 2 and int(shared.min() * n + shared.max()) not in seam_keys:
-                rows.append((a, b))
-        rows = np.array(rows, np.int64).reshape(-1, 2)
-        m = coo_matrix((np.ones(len(rows)), (rows[:, 0], rows[:, 1])), shape=(len(fan), len(fan)))
-        _c, side = connected_components(m, directed=False)
-        mine = [q for q in range(len(fan)) if int(fan[q]) in left]
-        for f in fan[side == side[mine[0]]] if mine else []:
-            out[f][out[f] == p] = n + k
-    return out
+    copied = path if through else path[:-1]
+    row = np.full(n, -1, np.int64)
+    row[copied] = np.arange(len(copied))
+    seam_keys = np.minimum(path[:-1], path[1:]) * n + np.maximum(path[:-1], path[1:])
+    # directed edges a -> b of corner j (a = t[:, j]) and the triangle walking each one back
+    a, b = t.ravel(), t[:, [1, 2, 0]].ravel()
+    corner = np.arange(len(a))                                    # corner id: triangle * 3 + j
+    key, back = a * n + b, b * n + a
+    order = np.argsort(key)
+    pos = np.clip(np.searchsorted(key[order], back), 0, len(key) - 1)
+    twin = order[pos]
+    inner = (key[twin] == back) & ~np.isin(np.minimum(a, b) * n + np.maximum(a, b), seam_keys)
+    # an inner edge a -> b of corner c and its twin b -> a of corner d join, at a, c with d's successor corner,
+    # and at b, c's successor with d
+    c, d = corner[inner], twin[inner]
+    first = np.r_[c, _next_corner(c)]
+    second = np.r_[_next_corner(d), d]
+    on = row[a[first]] >= 0
+    m = len(a)
+    graph = coo_matrix((np.ones(int(on.sum())), (first[on], second[on])), shape=(m, m))
+    _count, label = connected_components(graph, directed=False)
+    # the wedge left of the seam at path[k]: the corner at path[k] of the triangle with edge path[k] -> path[k + 1]
+    leaving = np.searchsorted(key[order], path[:-1] * n + path[1:])
+    start = order[np.clip(leaving, 0, len(key) - 1)]
+    if through:                                 # the last vertex: the corner at it of the edge arriving there
+        start = np.r_[start, _next_corner(start[-1:])]
+    wedge_label = np.full(label.max() + 1, -1, np.int64)
+    wedge_label[label[start]] = np.arange(len(start))
+    wedge = wedge_label[label]
+    take = (wedge >= 0) & (row[a] >= 0)
+    flat = out.ravel()
+    flat[take] = n + wedge[take]
+    return flat.reshape(t.shape)
+
+
+def _next_corner(corner: np.ndarray) -> np.ndarray:
+    """The next corner (triangle * 3 + j) of the same triangle."""
+    return corner - corner % 3 + (corner % 3 + 1) % 3
 
 
 def _signed(surface: Surface, uv: np.ndarray) -> np.ndarray:
