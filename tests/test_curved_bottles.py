@@ -128,6 +128,26 @@ def test_laminated_bottle_joints_bond_shards_of_both_plies_on_both_sides(laminat
     assert joints.area.min() > 0.0 and np.all(np.isfinite(joints.pivot))
 
 
+def test_laminated_tempered_bottle_dices_both_plies_on_one_seam_and_hangs_together():
+    contact = bottle_contact("laminated_tempered")
+    contact.pane.thickness = 0.007
+    result = run(contact, BREAKS)
+    charts, lam, shards = result.layout.ply_charts, result.laminate, result.shards
+    assert all(chart.seam is not None for chart in charts) and np.array_equal(charts[0].cut, charts[1].cut)
+    assert all_closed(shards) and np.all(np.isfinite(result.release_time))
+    for k, chart in enumerate(charts):
+        mine = lam.ply == k
+        expected = pane_volume(chart.surface, chart.normals, float(np.diff(lam.ply_z[k])[0]))
+        assert math.isclose(float(shards.volume[mine].sum()), expected, rel_tol=1e-6), k
+    n = len(shards)
+    _count, label = connected_components(coo_matrix((np.ones(len(lam.joints.a)), (lam.joints.a, lam.joints.b)),
+                                                    shape=(n, n)), directed=False)
+    bonded = np.unique(lam.bond_shard)
+    assert len(bonded) > 0.9 * n and len(np.unique(label[bonded])) == 1
+    far = bonded[shards.centroid[bonded, 0] < -0.02]
+    assert set(lam.ply[far].tolist()) == {0, 1}
+
+
 def _subset(shards, ids):
     """A view with the meshes and centroids of shards ``ids`` (what the overlap check reads)."""
     class View:
