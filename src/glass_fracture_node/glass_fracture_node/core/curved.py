@@ -41,6 +41,8 @@ from .surface import PaneSolid, Surface
 
 #: How far off the mid-surface (in thicknesses) a contact point may lie.
 MAX_OFFSET_THICKNESSES = 1.0
+
+
 @dataclasses.dataclass
 class CurvedPane:
     """A pane given as its mid-surface mesh (pane frame, m) and a thickness (m)."""
@@ -196,7 +198,7 @@ def run_curved(contact: CurvedContact, overrides: Mapping[str, float] | None = N
                                                                      params.values, seed, material, h, side, pane.id,
                                                                      flat.cut if flat is not None else None)
         t2 = time.perf_counter()
-        parts = [lay.shards(rho) for lay in layouts]
+        parts = [lay.build_shards(rho) for lay in layouts]
         for i, (lay, part) in enumerate(zip(layouts, parts)):
             expected = pane_volume(lay.surface, lay.log_chart.normals, lay.thickness)
             if not math.isclose(float(part.volume.sum()), expected, rel_tol=1e-4):

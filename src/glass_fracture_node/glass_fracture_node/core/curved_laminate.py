@@ -11,7 +11,11 @@ laminates (:mod:`.laminate`); here they are laid out in the surface's geometry:
 * An annealed (or heat-strengthened, brittle polymer) ply gets the spider web (:func:`.laminate.spider_web_pattern`:
   a far ply follows ply 0's radial directions); a tempered ply dices over its whole surface
   (:mod:`.curved_dicing`) on its own seed stream (:func:`.laminate.ply_seed`); another type falls back to the
-  spider web and says so.
+  spider web and says so. Where the ply's polar chart leaves out glass (a bottle's far side), the spider web is
+  walked in the polar plane and carried onto the whole ply's chart (:mod:`.geodesic_pattern`), as on a
+  monolithic pane. A pane whose one chart is cut open along a seam (:func:`.flatten.seamed`: a bottle, a tube)
+  has every ply cut open along the mid-surface's seam, so that the plies' charts match triangle for triangle;
+  faces either side of it are sewn into one shard where no crack runs along it (:func:`.seam.join`).
 * The interlayer sheets lie in :func:`.laminate.layer_z`'s sheet ranges along the normal. Their volume is
   their mid-surface's area (less the tear) times the sheet thickness. A torn sheet's hole is a geodesic
   circle round the impact, reported in the impact's geodesic polar chart of the pane's mid-surface.
@@ -58,9 +62,9 @@ class PlyLayout:
     join_seam: bool = False         # cracks carried across a seam: the faces either side are one shard there
     groups: np.ndarray | None = None  # (n,) faces of one cell either side of a seam (diced), or None
 
-    def shards(self, density: float):
-        """The ply's shard solids (:func:`.curved_shards.shards_on_surface`); ``faces`` and ``release_time``
-        become the shards' (a shard joined across a seam is its faces' MultiPolygon in ``chart``)."""
+    def build_shards(self, density: float):
+        """The ply's shard solids (:func:`.curved_shards.shards_on_surface`). Changes the layout: ``faces`` and
+        ``release_time`` become the shards' (a shard joined across a seam is its faces' MultiPolygon in ``chart``)."""
         part, shard_of = shards_on_surface(self.chart, self.faces, self.thickness, density, join_seam=self.join_seam,
                                            groups=self.groups, return_faces=True)
         if len(self.faces) and not np.array_equal(shard_of, np.arange(len(self.faces))):
