@@ -28,6 +28,17 @@ def seam_distance(chart, points: np.ndarray) -> np.ndarray:
     return cKDTree(samples).query(points)[0]
 
 
+def ply_volume(chart, thickness: float) -> float:
+    """m^3: the ply's solid, from the chart's surface sewn back (the cut-open surface's own solid has the seam's
+    walls twice, split along different diagonals: it is off by their twist, 2e-6 on a bottle struck on its base)."""
+    from glass_fracture_node.core.surface import Surface
+    n = len(chart.surface.vertices) - len(chart.copied)
+    original = np.arange(len(chart.surface.vertices))
+    original[n:] = chart.copied
+    uncut = Surface(chart.surface.vertices[:n], original[chart.surface.triangles])
+    return pane_volume(uncut, chart.normals[:n], thickness)
+
+
 def no_overlap_by_the_seam(result, shards, rng_seed: int = 2) -> None:
     """Points through the glass beside the seam lie in at most one shard, and most of them in exactly one."""
     points = seam_samples(result, np.random.default_rng(rng_seed), 80)
@@ -101,8 +112,7 @@ def test_laminated_bottle_plies_break_all_over_one_seamed_chart(laminated_bottle
     assert all_closed(shards)
     for k, chart in enumerate(charts):
         mine = lam.ply == k
-        h = float(np.diff(lam.ply_z[k])[0])
-        expected = pane_volume(chart.surface, chart.normals, h)
+        expected = ply_volume(chart, float(np.diff(lam.ply_z[k])[0]))
         assert math.isclose(float(shards.volume[mine].sum()), expected, rel_tol=1e-6), k
         far = mine & (shards.centroid[:, 0] < -0.02)
         assert far.sum() > 50                                    # the far side broke too (not one shard)
@@ -137,7 +147,7 @@ def test_laminated_tempered_bottle_dices_both_plies_on_one_seam_and_hangs_togeth
     assert all_closed(shards) and np.all(np.isfinite(result.release_time))
     for k, chart in enumerate(charts):
         mine = lam.ply == k
-        expected = pane_volume(chart.surface, chart.normals, float(np.diff(lam.ply_z[k])[0]))
+        expected = ply_volume(chart, float(np.diff(lam.ply_z[k])[0]))
         assert math.isclose(float(shards.volume[mine].sum()), expected, rel_tol=1e-6), k
     n = len(shards)
     _count, label = connected_components(coo_matrix((np.ones(len(lam.joints.a)), (lam.joints.a, lam.joints.b)),
@@ -146,6 +156,23 @@ def test_laminated_tempered_bottle_dices_both_plies_on_one_seam_and_hangs_togeth
     assert len(bonded) > 0.9 * n and len(np.unique(label[bonded])) == 1
     far = bonded[shards.centroid[bonded, 0] < -0.02]
     assert set(lam.ply[far].tolist()) == {0, 1}
+
+
+def test_laminated_bottle_struck_on_its_base_fills_both_plies():
+    """Struck on its base, near the end of the seam (the draw of the sweep that found the cut-open surface's own
+    solid 2e-6 short of the ply's): every ply's shards are closed and fill the ply to 1e-6."""
+    from glass_fracture_node.core.surface import bottle
+    surface = bottle(edge=0.01)
+    p = np.array([-0.0096684, -0.00623735, 0.0])
+    n = np.array([0.0, 0.0, -1.0])
+    result = run(CurvedContact(CurvedPane(surface, 0.007, LIBRARY.get_preset("laminated")), p + 0.0035 * n,
+                               -12.96 * n, 0.2, 0.02, seed=664), BREAKS)
+    lam, shards = result.laminate, result.shards
+    assert all_closed(shards)
+    for k, chart in enumerate(result.layout.ply_charts):
+        assert chart.seam is not None
+        expected = ply_volume(chart, float(np.diff(lam.ply_z[k])[0]))
+        assert math.isclose(float(shards.volume[lam.ply == k].sum()), expected, rel_tol=1e-6), k
 
 
 def _subset(shards, ids):
