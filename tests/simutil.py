@@ -78,3 +78,14 @@ def run_until_contact(world: World, limit: float = 5.0):
         if contacts:
             return contacts[0]
     raise AssertionError("no contact")
+
+
+def assert_on_floor(world) -> None:
+    """No shard's hull vertex, nor a clustered pane's fragment corner, lies more than the shards' collision margin
+    (FLOOR_MARGIN, 0.1 mm) below the ground: checked after every step by the tests that step a scene."""
+    from glass_sim_node.world.floor import FLOOR_MARGIN
+    if not world.scene.world.ground:
+        return
+    bound = world.scene.world.ground_height - FLOOR_MARGIN
+    low = min(world.lowest_shard_point(), world.lowest_fragment_point())
+    assert low >= bound, f"t = {world.time:.4f} s: a vertex {bound - low + FLOOR_MARGIN:.2e} m below the ground"

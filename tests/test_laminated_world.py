@@ -13,7 +13,7 @@ from glass_sim_node.convert import laminate_from_msg
 from glass_sim_node.world import ShardSet
 from glass_fracture_msgs_py.msg import ShardArray
 
-from simutil import add_pane, core_shards, make_world, run_until_contact, scene_dict
+from simutil import add_pane, assert_on_floor, core_shards, make_world, run_until_contact, scene_dict
 
 OVERRIDES = {"radials": 8, "concentrics": 2, "force_falloff": 0.02}
 THICKNESS = 0.00676                      # m: 2 x 3 mm glass + 0.76 mm PVB (the `laminated` preset's make-up)
@@ -38,10 +38,12 @@ def struck(speed: float, horizontal: bool = False, shards_hook=None):
 
 
 def simulate(world, seconds):
-    """Step the world; return the largest energy seen (J), sampled every 4 steps (the pose rate at 240 Hz)."""
+    """Step the world; return the largest energy seen (J), sampled every 4 steps (the pose rate at 240 Hz); the
+    floor holds at every step."""
     top, end = world.energy(), world.time + seconds
     while world.time < end:
         world.step()
+        assert_on_floor(world)
         if world.steps % 4 == 0:
             top = max(top, world.energy())
     return top

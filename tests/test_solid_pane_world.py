@@ -14,7 +14,7 @@ from glass_sim_node.description import describe
 from glass_sim_node.scene import SceneError, load_scene
 
 from glass_sim_node.world import World
-from simutil import BASE, MATERIALS, core_shards, run_until_contact
+from simutil import BASE, MATERIALS, assert_on_floor, core_shards, run_until_contact
 
 THICKNESS = 0.003            # m, the bottle's wall
 
@@ -67,6 +67,7 @@ def test_a_closed_solid_from_a_file_breaks_in_the_world_into_shards_that_fill_it
         highest = report.energy_available
         while world.time < 1.5:                  # the comminution zone's 3 mm chips bounce till about 1.2 s
             world.step()
+            assert_on_floor(world)
             highest = max(highest, world.energy())
         assert highest <= 1.01 * report.energy_available
         assert world.lowest_shard_point() > -1e-3                  # on the floor, not through it

@@ -7,7 +7,7 @@ from glass_fracture_api import quaternion_matrix
 
 from glass_sim_node import clusters as geometry
 from glass_sim_node.world.clusters import _ClusteredShards
-from simutil import core_shards, make_world, run_until_contact, scene_dict
+from simutil import assert_on_floor, core_shards, make_world, run_until_contact, scene_dict
 
 SIZE = 0.15          # m: a small tempered pane, some 700 fragments
 
@@ -149,8 +149,7 @@ def test_splitting_keeps_linear_and_angular_momentum(level):
 def test_the_pane_falls_bursts_and_freezes_within_the_energy_budget():
     """From the break to 1.5 s later, sampled at every pose message (60 Hz): the energy never above what there
     was at the swap plus the ball's; every fragment posed; at the end most fragments frozen into piles, the
-    frozen ones where they froze, and none frozen below the floor. (A fragment a few mm across that lands
-    faster than its size per step sinks for a step or two before Bullet pushes it out, as any shard does.)"""
+    frozen ones where they froze; at every step no fragment deeper in the floor than the collision margin."""
     world, c, shards = _tempered_world()
     report = world.swap(c, shards)
     s = world.shard_sets[0]
@@ -159,6 +158,7 @@ def test_the_pane_falls_bursts_and_freezes_within_the_energy_budget():
     frozen_at = {}
     while world.time < c.time + 1.5:
         world.step()
+        assert_on_floor(world)
         if world.steps % 4 == 0:
             worst = max(worst, world.energy())
             ids, index, poses = world.shard_poses()

@@ -5,6 +5,7 @@ import numpy as np
 from glass_fracture_api import quaternion_matrix
 import pytest
 
+from glass_sim_node.world.floor import FLOOR_MARGIN
 from simutil import make_world, run_until_contact, scene_dict, shards_for
 
 H, R = 0.004, 0.03          # pane thickness and ball radius of the base scene (m)
@@ -231,7 +232,8 @@ def test_reset_restores_the_scene():
 
 
 def _run_checking_energy(world, contact, shards, until):
-    """Step to ``until`` s checking, at every step, the energy budget, the speed bound and the floor."""
+    """Step to ``until`` s checking, at every step, the energy budget, the speed bound and the floor: no hull
+    vertex more than the shards' collision margin (FLOOR_MARGIN, 0.1 mm) below the ground."""
     report = world.swap(contact, shards)
     assert report.energy_after <= report.energy_available * (1 + 1e-9)    # the sharing is inelastic
     g = 9.81
@@ -243,6 +245,7 @@ def _run_checking_energy(world, contact, shards, until):
         worst = max(worst, world.energy())
         fastest = max(fastest, float(np.linalg.norm(world.shard_velocities(), axis=1).max()))
         lowest = min(lowest, world.lowest_shard_point())
+        assert lowest >= world.scene.world.ground_height - FLOOR_MARGIN, (world.time, lowest)
     assert worst <= 1.01 * report.energy_available, (worst, report.energy_available)
     assert fastest <= np.sqrt(v_imp ** 2 + 2 * g * top), fastest
     return report, worst, lowest

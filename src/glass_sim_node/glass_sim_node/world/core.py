@@ -14,6 +14,7 @@ import shapely
 from .. import mesh_pane
 from ..scene import PaneSpec, Scene
 from .bonds import Bonds
+from .floor import GROUND_FRICTION, Floor
 from .clusters import Clusters
 from .frame import HOLD_CHECK, Frame
 from .impactors import Impactors
@@ -33,7 +34,7 @@ SPLIT_BELOW = 0.0
 
 
 
-class World(Impactors, Swap, Parked, Clusters, Rest, Frame, Bonds, Readout):
+class World(Impactors, Swap, Parked, Clusters, Rest, Frame, Bonds, Floor, Readout):
     """A scene in pybullet. ``step()`` advances one physics step and returns new contacts."""
 
     def __init__(self, scene: Scene, materials: dict[str, dict], breaking_speed: float = 0.0,
@@ -66,7 +67,7 @@ class World(Impactors, Swap, Parked, Clusters, Rest, Frame, Bonds, Readout):
             plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=c)
             body = p.createMultiBody(0, plane, basePosition=[0, 0, w.ground_height], useMaximalCoordinates=True,
                                      physicsClientId=c)
-            p.changeDynamics(body, -1, lateralFriction=0.8, restitution=0.1, physicsClientId=c)
+            p.changeDynamics(body, -1, lateralFriction=GROUND_FRICTION, restitution=0.1, physicsClientId=c)
             self.static_bodies.append(body)
         for s in self.scene.static:
             if s.shape == "box":
@@ -143,6 +144,7 @@ class World(Impactors, Swap, Parked, Clusters, Rest, Frame, Bonds, Readout):
                 p.resetBaseVelocity(imp.body, self._key_velocity(imp.spec, t0).tolist(), [0, 0, 0], physicsClientId=c)
             before.append(self.state(imp.body))
         p.stepSimulation(physicsClientId=c)
+        self._keep_above_floor()          # no shard ends a step deeper in the ground than its margin (floor.py)
         self.steps += 1
         self.time = self.steps * self.dt
         if self.held and self._checks % HOLD_CHECK == 0:
@@ -178,6 +180,13 @@ class World(Impactors, Swap, Parked, Clusters, Rest, Frame, Bonds, Readout):
 
 
     # -- outcomes of a contact ----------------------------------------------------------------------
+    def swap(self, contact: Contact, shards, parked=None):
+        """:meth:`Swap.swap`; the new shards count as in flight until the next sleep check reads them (they lie
+        a millimetre apart, and fall together)."""
+        report = super().swap(contact, shards, parked)
+        self._airborne = 1.0
+        return report
+
     def breaks(self, contact: Contact) -> bool:
         """Whether the contact is hard enough to break the pane (normal speed >= breaking_speed)."""
         return abs(float(np.dot(contact.velocity, contact.normal))) >= self.breaking_speed
