@@ -1,7 +1,9 @@
 """Energy and floor of a recorded run, read with rosbags and numpy only (no project code).
 
 The messages are decoded with a typestore built from the .msg files; each shard pose is applied to the
-shard's vertices and centroid as ShardPoses documents (v_world = R(q) v_pane + t). Velocities are central
+shard's vertices and centroid as ShardPoses documents (v_world = R(q) v_pane + t); the floor is read from the
+shards' convex collision pieces (what the simulator collides; the mesh reaches past them by the gap that keeps
+neighbours apart), or from the meshes when the ShardArray carried no pieces. Velocities are central
 differences between pose messages (exact for a parabola), angular velocities likewise from the relative
 rotation, so the kinetic energy read here is what the recorded motion shows.
 """
@@ -45,7 +47,8 @@ def _angular(r0: np.ndarray, r1: np.ndarray, dt: float) -> np.ndarray:
 
 
 def read(bag: pathlib.Path, ground_height: float = 0.0, g: float = 9.81) -> dict:
-    """The energy budget (J) and the lowest shard vertex (m) of the first swap in ``bag``."""
+    """The energy budget (J) and, over every pose message after the first swap in ``bag``, the lowest vertex (m,
+    world z) of the shards' collision pieces ("lowest") and of their meshes ("lowest_mesh")."""
     store = _store()
     contact = shards = None
     poses = []
@@ -69,6 +72,13 @@ def read(bag: pathlib.Path, ground_height: float = 0.0, g: float = 9.81) -> dict
     inertia = np.asarray(shards.inertia, float).reshape(n, 3, 3)
     vertices = np.asarray(shards.vertices, float).reshape(-1, 3)
     owner = np.repeat(np.arange(n), np.diff(np.r_[np.asarray(shards.vertex_offsets, int), len(vertices)]))
+    corners = np.asarray(shards.piece_vertices, float).reshape(-1, 3)
+    if len(corners):
+        piece_start = np.asarray(shards.piece_vertex_offsets, int)
+        piece_owner = np.repeat(np.arange(n), np.diff(np.r_[np.asarray(shards.piece_offsets, int), len(piece_start)]))
+        corner_owner = piece_owner[np.repeat(np.arange(len(piece_start)), np.diff(np.r_[piece_start, len(corners)]))]
+    else:
+        corners, corner_owner = vertices, owner
     pp = shards.pane_pose
     pane_rot = _rotations(np.array([[pp.orientation.x, pp.orientation.y, pp.orientation.z, pp.orientation.w]]))[0]
     pane_t = np.array([pp.position.x, pp.position.y, pp.position.z])
@@ -80,10 +90,12 @@ def read(bag: pathlib.Path, ground_height: float = 0.0, g: float = 9.81) -> dict
     available = (0.5 * m_imp * (v.x ** 2 + v.y ** 2 + v.z ** 2) + m_imp * g * (z_imp - ground_height)
                  + g * float(mass @ ((centroid @ pane_rot.T + pane_t)[:, 2] - ground_height)))
     after = [p for p in poses if len(p[1]) == n]
-    energies, lowest = [], np.inf
+    energies, lowest, lowest_mesh = [], np.inf, np.inf
     for k, (t, pose, imp) in enumerate(after):
         rot = _rotations(pose[:, 3:])
-        lowest = min(lowest, float(np.min(np.einsum("nij,nj->ni", rot[owner], vertices)[:, 2] + pose[owner, 2])))
+        lowest_mesh = min(lowest_mesh, float(np.min(np.einsum("nj,nj->n", rot[owner, 2], vertices) + pose[owner, 2])))
+        lowest = min(lowest, float(np.min(np.einsum("nj,nj->n", rot[corner_owner, 2], corners)
+                                          + pose[corner_owner, 2])))
         if 0 < k < len(after) - 1:
             (t0, p0, i0), (t1, p1, i1) = after[k - 1], after[k + 1]
             r0, r1 = _rotations(p0[:, 3:]), _rotations(p1[:, 3:])
@@ -98,5 +110,7 @@ def read(bag: pathlib.Path, ground_height: float = 0.0, g: float = 9.81) -> dict
             energies.append(0.5 * float(mass @ (vel * vel).sum(1)) + rotational
                             + g * float(mass @ (c[:, 2] - ground_height))
                             + 0.5 * m_imp * float(v_imp @ v_imp) + m_imp * g * (imp[0, 2] - ground_height))
-    return {"available": available, "energies": np.array(energies), "lowest": lowest,
+    return {"available": available, "energies": np.array(energies), "lowest": lowest - ground_height,
+            "lowest_mesh": lowest_mesh - ground_height, "pieces": len(shards.piece_vertices) > 0,
+            "poses": len(after),
             "thickness": float(contact.pane.thickness), "shards": n}

@@ -19,6 +19,7 @@ from glass_sim_node.contact_sheet import read_bag
 from glass_sim_node.exchange import read_timeline
 from glass_sim_node.node import SCENE_QOS
 from glass_sim_node.recording import BagRecorder
+from glass_sim_node.world.floor import FLOOR_MARGIN
 
 import bagcheck
 from conftest import fresh_domain
@@ -114,8 +115,11 @@ def test_end_to_end_and_the_recording_reads_back(rig):
         assert 0 < swap["fracture_seconds"] < stages["answered"]   # the fracture node's compute, inside the answer
 
     budget = bagcheck.read(rig.tmp / "bag")                     # rosbags and numpy only, no project code
-    print("BAGCHECK", budget["available"], budget["energies"].max(), budget["lowest"], len(budget["energies"]))
+    print("BAGCHECK", budget["available"], budget["energies"].max(), budget["lowest"], budget["lowest_mesh"],
+          len(budget["energies"]))
     assert len(budget["energies"]) > 20 and budget["shards"] == swap["shards"]
+    # the floor at every pose message: no collision piece's corner more than the shards' collision margin below it
+    assert budget["pieces"] and budget["lowest"] >= -FLOOR_MARGIN - 1e-6, budget["lowest"]   # float32 corners
     assert budget["energies"].max() <= 1.01 * budget["available"]
     assert budget["available"] == pytest.approx(swap["energy_available"], rel=0.01)
 
