@@ -6,7 +6,7 @@ from glass_fracture_api import quaternion_matrix
 import pytest
 
 from glass_sim_node.world.floor import FLOOR_MARGIN
-from simutil import make_world, run_until_contact, scene_dict, shards_for
+from simutil import assert_on_floor, make_world, run_until_contact, scene_dict, shards_for
 
 H, R = 0.004, 0.03          # pane thickness and ball radius of the base scene (m)
 
@@ -121,6 +121,7 @@ def test_shards_come_to_rest_on_the_floor_and_sleep():
     world.swap(c, shards_for(c))
     while world.time < 4.0:
         world.step()
+        assert_on_floor(world)
     assert world.lowest_shard_point() >= -1e-3               # nothing sinks more than 1 mm into the floor
     # all fell from the pane (its bottom edge was 0.7 m up); a shard may stand on its edge with another on it
     assert world.shard_centres()[:, 2].max() < 0.3
@@ -320,7 +321,8 @@ def test_a_box_beside_the_pane_passes_by():
 
 def test_the_demo_pile_is_at_rest_ten_seconds_after_the_break():
     """The demo's 600-odd shards, 10 s after the break: nothing faster than 1 cm/s, nothing resting inside
-    anything else or the floor, and the energy (sampled every 0.1 s) never above the budget."""
+    anything else or the floor, the energy (sampled every 0.1 s) never above the budget, and the floor holding
+    at every pose message (60 Hz)."""
     import pybullet
     from glass_sim_node.scene import load_scene
     from simutil import MATERIALS, core_shards
@@ -336,6 +338,8 @@ def test_the_demo_pile_is_at_rest_ten_seconds_after_the_break():
     worst = 0.0
     while world.time < end - 0.5:
         world.step()
+        if world.steps % 4 == 0:                               # each pose message (60 Hz)
+            assert_on_floor(world)
         if world.steps % 24 == 0:
             worst = max(worst, world.energy())
     before = world.shard_centres()

@@ -8,8 +8,10 @@ found, and split impulse then pushes it out over a dozen steps. Bullet's continu
 from the centre of mass, ``ccdSweptSphereRadius``) changed nothing measurable for flat shards, and a larger
 threshold widens every body's bounds by the same absolute amount. So the world closes the gap itself, as a
 position-level ground contact: after each step, a shard whose lowest hull vertex lies more than FLOOR_MARGIN
-below the ground goes up to the ground and loses its velocity into it (an inelastic contact: the energy it loses,
-m v^2 / 2, exceeds the m g d it gains whenever it moved more than 2 g dt^2 into the ground).
+below the ground goes up onto it and is given the inelastic ground contact with friction at the centre of its
+corners in the ground (one corner for a tumbling chip, a face's for a shard landing flat: a single corner there
+would set it rocking). The contact takes energy, the lift gives m g d, less than the m v^2 / 2 taken whenever the
+shard moved more than 2 g dt^2 into the ground in the step.
 """
 
 from __future__ import annotations
@@ -75,10 +77,11 @@ class Floor:
                 i = int(index[j])
                 body = s.bodies[i]
                 (x, y, h), quat = states[j]
-                k = starts[i] + int(np.argmin(z[starts[i]:starts[i] + len(s.hulls[i])]))
+                mine = slice(starts[i], starts[i] + len(s.hulls[i]))
+                under = vertices[mine][z[mine] + h - ground < 0]        # the corners in the ground: the patch
                 rot = quaternion_matrix(np.asarray(quat, float))
                 lin, ang = ground_impulse(float(s.masses[i]), rot @ np.diag(1.0 / np.asarray(s.moments[i])) @ rot.T,
-                                          rot @ vertices[k], *p.getBaseVelocity(body, physicsClientId=c),
+                                          rot @ under.mean(axis=0), *p.getBaseVelocity(body, physicsClientId=c),
                                           GROUND_FRICTION * p.getDynamicsInfo(body, -1, physicsClientId=c)[1])
                 p.resetBasePositionAndOrientation(body, [x, y, h - low[j]], quat, physicsClientId=c)
                 p.resetBaseVelocity(body, lin.tolist(), ang.tolist(), physicsClientId=c)
