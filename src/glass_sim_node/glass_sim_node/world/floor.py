@@ -48,6 +48,18 @@ class Floor:
         cache[key] = (s.hulls, len(s.hulls), vertices, owner, starts)
         return vertices, owner, starts
 
+    def lowest_shard_point(self) -> float:
+        """m: the lowest vertex of any shard's collision hull (world z), resting shards included."""
+        low = np.inf
+        for s in self.shard_sets:
+            if not s.bodies or len(s.hulls) != len(s.bodies):
+                continue
+            vertices, owner, starts = self._packed_hulls(s)
+            pos, quat = self.body_poses(s.bodies)
+            third = quaternion_matrix(quat).reshape(-1, 3, 3)[:, 2, :]      # world z of body-frame vectors
+            low = min(low, float((np.einsum("kj,kj->k", vertices, third[owner]) + pos[owner, 2]).min()))
+        return low
+
     def _keep_above_floor(self) -> int:
         """Lift every awake shard deeper than FLOOR_MARGIN in the ground onto it; returns how many were lifted."""
         w = self.scene.world

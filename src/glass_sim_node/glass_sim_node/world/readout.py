@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pybullet
 
@@ -105,17 +103,6 @@ class Readout:
 
     def shard_centres(self) -> np.ndarray:
         return self.body_poses(self._all_shard_bodies())[0]
-
-    def lowest_shard_point(self) -> float:
-        """m: the lowest vertex of any shard's collision hull (world z)."""
-        low = math.inf
-        for s in self.shard_sets:
-            if not s.bodies:
-                continue
-            pos, quat = self.body_poses(s.bodies)
-            third_row = quaternion_matrix(quat).reshape(-1, 3, 3)[:, 2, :]      # world z of body-frame vectors
-            low = min(low, min(float((hull @ r).min()) + z for hull, r, z in zip(s.hulls, third_row, pos[:, 2])))
-        return low
 
     def impactor_poses(self) -> tuple[list[str], np.ndarray]:
         ids, poses = [], []
