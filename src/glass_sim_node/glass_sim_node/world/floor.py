@@ -33,9 +33,10 @@ GROUND_FRICTION = 0.8
 class Floor:
     """World mixin: no shard ends a step more than FLOOR_MARGIN inside the ground (module doc)."""
 
-    def _packed_hulls(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(vertices (k, 3) body frame m, their body index (k,), start of each body's vertices (n,)) of a shard
-        set, cached per hull list (a clustered pane's change as clusters split)."""
+    def _packed_hulls(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+        """(vertices (k, 3) body frame m, their body index (k,), start of each body's vertices (n,), the friction
+        coefficient of its bodies) of a shard set, cached per hull list (a clustered pane's change as clusters
+        split)."""
         cache = self.__dict__.setdefault("_floor_cache", {})
         key = id(s)
         hit = cache.get(key)
@@ -45,8 +46,9 @@ class Floor:
         vertices = np.vstack(s.hulls) if len(s.hulls) else np.zeros((0, 3))
         starts = np.r_[0, np.cumsum(counts)[:-1]].astype(int)
         owner = np.repeat(np.arange(len(counts)), counts)
-        cache[key] = (s.hulls, len(s.hulls), vertices, owner, starts)
-        return vertices, owner, starts
+        friction = pybullet.getDynamicsInfo(s.bodies[0], -1, physicsClientId=self.client)[1] if s.bodies else 0.0
+        cache[key] = (s.hulls, len(s.hulls), vertices, owner, starts, friction)
+        return vertices, owner, starts, friction
 
     def lowest_shard_point(self) -> float:
         """m: the lowest vertex of any shard's collision hull (world z), resting shards included."""
@@ -54,7 +56,7 @@ class Floor:
         for s in self.shard_sets:
             if not s.bodies or len(s.hulls) != len(s.bodies):
                 continue
-            vertices, owner, starts = self._packed_hulls(s)
+            vertices, owner, starts, _ = self._packed_hulls(s)
             pos, quat = self.body_poses(s.bodies)
             third = quaternion_matrix(quat).reshape(-1, 3, 3)[:, 2, :]      # world z of body-frame vectors
             low = min(low, float((np.einsum("kj,kj->k", vertices, third[owner]) + pos[owner, 2]).min()))
@@ -73,7 +75,7 @@ class Floor:
         for s in self.shard_sets:
             if not s.bodies or len(s.hulls) != len(s.bodies):
                 continue
-            vertices, owner, starts = self._packed_hulls(s)
+            vertices, owner, starts, friction = self._packed_hulls(s)
             awake = np.array([b not in resting and b not in releasing for b in s.bodies], bool)
             if not awake.any():
                 continue
@@ -85,38 +87,48 @@ class Floor:
             height[index] = [st[0][2] for st in states]
             z = np.einsum("kj,kj->k", vertices, third[owner])
             low = (np.minimum.reduceat(z, starts) + height - ground)[index]
-            for j in np.nonzero(low < -FLOOR_MARGIN)[0].tolist():
-                i = int(index[j])
-                body = s.bodies[i]
-                (x, y, h), quat = states[j]
-                mine = slice(starts[i], starts[i] + len(s.hulls[i]))
-                under = vertices[mine][z[mine] + h - ground < 0]        # the corners in the ground: the patch
-                rot = quaternion_matrix(np.asarray(quat, float))
-                lin, ang = ground_impulse(float(s.masses[i]), rot @ np.diag(1.0 / np.asarray(s.moments[i])) @ rot.T,
-                                          rot @ under.mean(axis=0), *p.getBaseVelocity(body, physicsClientId=c),
-                                          GROUND_FRICTION * p.getDynamicsInfo(body, -1, physicsClientId=c)[1])
-                p.resetBasePositionAndOrientation(body, [x, y, h - low[j]], quat, physicsClientId=c)
-                p.resetBaseVelocity(body, lin.tolist(), ang.tolist(), physicsClientId=c)
-                lifted += 1
+            deep = np.nonzero(low < -FLOOR_MARGIN)[0]
+            if not len(deep):
+                continue
+            rows = index[deep]                                  # shard indices in the set
+            # the corners in the ground: their centre is the contact (one corner for a tumbling chip, a face's
+            # centre for a shard landing flat: a single corner there would set it rocking)
+            under = (z + height[owner] - ground < 0) & np.isin(owner, rows)
+            sums = np.zeros((len(s.bodies), 3))
+            np.add.at(sums, owner[under], vertices[under])
+            local = sums[rows] / np.bincount(owner[under], minlength=len(s.bodies))[rows, None]
+            quats = np.array([states[j][1] for j in deep.tolist()])
+            rot = quaternion_matrix(quats).reshape(-1, 3, 3)
+            inverse = np.einsum("nij,nj,nkj->nik", rot, 1.0 / np.asarray(s.moments, float)[rows], rot)
+            bodies = [s.bodies[i] for i in rows.tolist()]
+            lin, ang = zip(*(p.getBaseVelocity(b, physicsClientId=c) for b in bodies))
+            lin, ang = ground_impulse(np.asarray(s.masses, float)[rows], inverse, np.einsum("nij,nj->ni", rot, local),
+                                      np.array(lin), np.array(ang), GROUND_FRICTION * friction)
+            for j, body, v, w, q in zip(deep.tolist(), bodies, lin.tolist(), ang.tolist(), quats.tolist()):
+                x, y, h = states[j][0]
+                p.resetBasePositionAndOrientation(body, [x, y, h - low[j]], q, physicsClientId=c)
+                p.resetBaseVelocity(body, v, w, physicsClientId=c)
+            lifted += len(deep)
         return lifted
 
 
-def ground_impulse(mass: float, inverse_inertia: np.ndarray, r: np.ndarray, lin, ang,
-                   friction: float) -> tuple[np.ndarray, np.ndarray]:
-    """(linear m/s, angular rad/s) velocities of a body after an inelastic ground contact at ``r`` (m, world, from
-    its centre of mass; normal +z), with Coulomb friction ``friction``: the normal impulse stops the point's
-    approach, the tangential one its slip as far as the friction cone allows (Mirtich, "Impulse-based dynamic
-    simulation of rigid body systems", 1996). Both lie between no impulse and the one minimising the kinetic
-    energy along their line, so the energy never grows."""
-    v, w = np.asarray(lin, float), np.asarray(ang, float)
-    cross = np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
-    k = np.eye(3) / mass - cross @ inverse_inertia @ cross      # point velocity change per unit impulse
-    point = v + np.cross(w, r)
-    normal = max(-point[2], 0.0) / k[2, 2]                       # N s along +z
-    impulse = np.array([0.0, 0.0, normal])
-    slip = (point + k @ impulse)[:2]
-    if normal > 0 and np.any(slip):
-        stop = -np.linalg.solve(k[:2, :2], slip)                 # the impulse that stops the slip
-        size = float(np.linalg.norm(stop))
-        impulse[:2] = stop * min(1.0, friction * normal / size) if size > 0 else 0.0
-    return v + impulse / mass, w + inverse_inertia @ np.cross(r, impulse)
+def ground_impulse(mass: np.ndarray, inverse_inertia: np.ndarray, r: np.ndarray, lin: np.ndarray, ang: np.ndarray,
+                   friction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(linear (n, 3) m/s, angular (n, 3) rad/s) velocities of n bodies (mass kg, world inverse inertia (n, 3, 3))
+    after an inelastic ground contact at ``r`` ((n, 3) m, world, from the centre of mass; normal +z) with Coulomb
+    friction: the normal impulse stops the point's approach, the tangential one its slip as far as the friction
+    cone allows (Mirtich, "Impulse-based dynamic simulation of rigid body systems", 1996). Each lies between no
+    impulse and the one minimising the kinetic energy along its line, so the energy never grows."""
+    n = len(mass)
+    cross = np.zeros((n, 3, 3))
+    cross[:, 0, 1], cross[:, 0, 2], cross[:, 1, 2] = -r[:, 2], r[:, 1], -r[:, 0]
+    cross -= np.transpose(cross, (0, 2, 1))
+    k = np.eye(3) / mass[:, None, None] - cross @ inverse_inertia @ cross      # point velocity per unit impulse
+    point = lin + np.cross(ang, r)
+    impulse = np.zeros((n, 3))
+    impulse[:, 2] = np.maximum(-point[:, 2], 0.0) / k[:, 2, 2]              # N s along +z
+    slip = (point + np.einsum("nij,nj->ni", k, impulse))[:, :2]
+    stop = -np.linalg.solve(k[:, :2, :2], slip[:, :, None])[:, :, 0]       # the impulse that stops the slip
+    size = np.linalg.norm(stop, axis=1)
+    impulse[:, :2] = stop * np.minimum(1.0, friction * impulse[:, 2] / np.maximum(size, 1e-300))[:, None]
+    return lin + impulse / mass[:, None], ang + np.einsum("nij,nj->ni", inverse_inertia, np.cross(r, impulse))
