@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import pathlib
 
 import manifold3d
 import numpy as np
@@ -316,6 +317,16 @@ def thin_solid_of(name: str) -> tuple[np.ndarray, np.ndarray]:
     return solid(surface.vertices, surface.triangles, h)
 
 
+def stl_solid_of(name: str, folder) -> tuple[np.ndarray, np.ndarray]:
+    """The closed thin solid of shape ``name`` written as an STL file (float32, no shared vertices) by trimesh and
+    read back as the node's file path reads it (vertices merged)."""
+    import trimesh
+    path = pathlib.Path(folder) / f"{name}.stl"
+    trimesh.Trimesh(*thin_solid_of(name), process=False).export(path)
+    loaded = trimesh.load(path, force="mesh", process=True)
+    return np.asarray(loaded.vertices, float), np.asarray(loaded.faces, np.int64)
+
+
 def solid_contact(name: str, vertices: np.ndarray, triangles: np.ndarray, seed: int = 5) -> CurvedContact:
     """A contact on the closed solid of shape ``name`` (shards cut from it with manifold3d)."""
     _make, _h, material, xy, point = SHAPES[name]
@@ -332,6 +343,17 @@ def cut_results():
     out = {}
     for name in SHAPES:
         contact = solid_contact(name, *thin_solid_of(name))
+        out[name] = (contact.pane.solid, run(contact, FEW))
+    return out
+
+
+@pytest.fixture(scope="module")
+def stl_results(tmp_path_factory):
+    """The same solids as float32 STL files: their offset found within the rounding, prisms where it is."""
+    folder = tmp_path_factory.mktemp("stl")
+    out = {}
+    for name in SHAPES:
+        contact = solid_contact(name, *stl_solid_of(name, folder))
         out[name] = (contact.pane.solid, run(contact, FEW))
     return out
 
@@ -396,7 +418,7 @@ def _run_capturing_cut(contact):
     return shards, captured["args"]
 
 
-@pytest.mark.parametrize("fixture", ["cut_results", "manifold_results"])
+@pytest.mark.parametrize("fixture", ["cut_results", "stl_results", "manifold_results"])
 @pytest.mark.parametrize("name", list(SHAPES))
 def test_cut_shards_are_closed_manifolds_that_fill_the_solid(request, fixture, name):
     """Shards cut from a closed solid: closed oriented 2-manifolds, volumes sum to the solid's, kinds marked."""
@@ -436,7 +458,7 @@ def test_cut_shards_are_closed_manifolds_that_fill_the_solid(request, fixture, n
     assert area[shards.face_kinds == FaceKind.CRACK].sum() > 0
 
 
-@pytest.mark.parametrize("fixture", ["cut_results", "manifold_results"])
+@pytest.mark.parametrize("fixture", ["cut_results", "stl_results", "manifold_results"])
 @pytest.mark.parametrize("name", ["side_window", "bottle", "lamp_globe"])
 def test_cut_shards_do_not_overlap(request, fixture, name):
     """Points sampled through the solid lie each inside exactly one shard (winding number 1 there, 0 elsewhere)."""
@@ -477,7 +499,11 @@ def test_the_cut_of_a_surface_pane_is_its_prisms(results, name, sliver):
 
 def test_a_solid_grown_from_a_surface_gives_it_back_with_its_offset_region():
     """A solid made as a surface with a thickness: its mid-surface, normals and thickness come back to rounding,
-    and it is the exact offset over every triangle (over none with one inner vertex moved, or as float32)."""
+    and it is the exact offset over every triangle; so is it rounded to float32 or with one inner vertex moved
+    along its pair by 1 um (the faces P +- h/2 N are then the solid's own vertices), over none of the moved
+    vertex's triangles if it is moved by 10 um (over a tenth of a percent of the thickness)."""
+    from scipy.spatial import cKDTree
+
     from glass_sim_node.mesh_pane import solid, vertex_normals
     surface = bottle(edge=0.01)
     v, t = solid(surface.vertices, surface.triangles, 0.003)
@@ -490,25 +516,42 @@ def test_a_solid_grown_from_a_surface_gives_it_back_with_its_offset_region():
     assert len(grown.offset.triangles) == len(mid.triangles)
     assert grown.offset.exact(mid.vertices, mid.normals(), mid.triangles, h).all()
     assert not grown.offset.exact(mid.vertices, mid.normals(), mid.triangles, 0.004).any()
-    moved = v.copy()
-    moved[5] += 1e-6 * (moved[5] - moved[5 + len(surface.vertices)])   # an inner vertex, one micrometre out
-    mid2, _h, partly = thin_solid(moved, t, "bottle")
-    ring = np.isin(mid2.triangles, np.nonzero(np.all(mid2.vertices == mid.vertices, axis=1) == 0)[0]).any(axis=1)
-    assert 0 < ring.sum() < 10
-    assert np.array_equal(partly.offset.exact(mid2.vertices, mid2.normals(), mid2.triangles, _h), ~ring)
-    rounded = thin_solid(v.astype(np.float32).astype(float), t, "bottle")[2]
-    assert rounded.offset is None or len(rounded.offset.triangles) < len(mid.triangles) // 10
+
+    def faces_are_the_solids(m, thickness, vertices):
+        tree = cKDTree(vertices)
+        for side in (-0.5, 0.5):
+            d, _i = tree.query(m.vertices + side * thickness * m.normals())
+            assert d.max() < 1e-15
+
+    for um, exact_ring in ((1.0, True), (10.0, False)):
+        moved = v.copy()
+        moved[5] += um * 1e-6 / 0.003 * (moved[5] - moved[5 + len(surface.vertices)])   # an inner vertex, outwards
+        mid2, h2, partly = thin_solid(moved, t, "bottle")
+        ring = np.isin(mid2.triangles, np.nonzero(np.all(mid2.vertices == mid.vertices, axis=1) == 0)[0]).any(axis=1)
+        assert 0 < ring.sum() < 10
+        exact = partly.offset.exact(mid2.vertices, mid2.normals(), mid2.triangles, h2)
+        assert np.array_equal(exact, np.ones_like(ring) if exact_ring else ~ring)
+        if exact_ring:
+            faces_are_the_solids(mid2, h2, moved)
+    rounded = v.astype(np.float32).astype(float)
+    mid3, h3, solid3 = thin_solid(rounded, t, "bottle")
+    assert h3 == pytest.approx(0.003, rel=1e-4)
+    assert solid3.offset.exact(mid3.vertices, mid3.normals(), mid3.triangles, h3).all()
+    assert np.abs(np.linalg.norm(mid3.normals(), axis=1) - 1.0).max() < 1e-3   # unit, to the pairs' spread
+    faces_are_the_solids(mid3, h3, rounded)
 
 
+@pytest.mark.parametrize("stl", [False, True])
 @pytest.mark.parametrize("name", list(SHAPES))
-def test_the_prisms_used_for_a_solid_are_its_manifold3d_cut(name):
+def test_the_prisms_used_for_a_solid_are_its_manifold3d_cut(name, stl, tmp_path):
     """Where a given solid is exactly its mid-surface's offset, its shards are prisms: shard by shard what
-    manifold3d cuts from it (equal volumes and centroids, an empty difference either way). The impact lies
-    inside a mesh triangle (a vertex inserted there keeps the triangle's faces); the windshield's twisted
-    rim walls and the globe's are cut."""
+    manifold3d cuts from it (equal volumes and centroids, their union no larger than their intersection). The
+    impact lies inside a mesh triangle (a vertex inserted there keeps the triangle's faces); the windshield's
+    twisted rim walls and the globe's are cut. ``stl``: the solid as a float32 STL file, whose pairs are a thickness
+    apart only to float32's rounding: the same prisms, their caps the file's own faces."""
     from glass_fracture_node.core.cut import cut
     _make, _h, material, xy, point = SHAPES[name]
-    mid, h, solid = thin_solid(*thin_solid_of(name), name)
+    mid, h, solid = thin_solid(*(stl_solid_of(name, tmp_path) if stl else thin_solid_of(name)), name)
     p, n = on_surface(mid, xy, point)
     k = int(np.argmin(np.linalg.norm(mid.vertices - p, axis=1)))
     tri = mid.triangles[np.nonzero(np.any(mid.triangles == k, axis=1))[0][0]]
@@ -525,13 +568,17 @@ def test_the_prisms_used_for_a_solid_are_its_manifold3d_cut(name):
     assert prism.all() == (name in ("side_window", "bottle"))
     cut_all = cut(solid, points, normals, h, cap, owner, count, rim_edge, density)
     assert len(cut_all) == len(shards)
+    assert float(shards.volume.sum()) == pytest.approx(solid.volume, rel=1e-12)      # the solid's own volume
     assert np.allclose(shards.volume, cut_all.volume, rtol=1e-9, atol=0)
     assert np.allclose(shards.centroid, cut_all.centroid, rtol=0, atol=1e-9)
     for i in range(len(shards)):
         a, b = (manifold3d.Manifold(manifold3d.Mesh64(vert_properties=np.ascontiguousarray(v, np.float64),
                                                       tri_verts=np.ascontiguousarray(t, np.uint64)))
                 for v, t in (shards.mesh(i), cut_all.mesh(i)))
-        assert (a - b).volume() + (b - a).volume() < 1e-9 * shards.volume[i], f"shard {i}"
+        # the difference either way as union minus intersection: manifold3d's own difference of two meshes
+        # with faces a rounding apart can leave a shell of inside-out slivers (seen: 1e-5 of a bottle shard
+        # whose union and intersection agreed to 1e-15)
+        assert (a + b).volume() - (a ^ b).volume() < 1e-9 * shards.volume[i], f"shard {i}"
 
 
 def test_an_impact_beside_a_mesh_edge_keeps_the_normal_field_smooth():

@@ -1,12 +1,17 @@
 """Where a closed thin solid is exactly its mid-surface grown by half the thickness each way. SI units (m).
 
 A thin solid made as a surface with a thickness (every vertex of its outer face has a partner on the inner
-face, one thickness ``h`` away, and the inner face's triangles are the outer's, reversed) has an exact
-mid-surface: the midpoints of the pairs, with the unit pair direction as normal field. Over a mid-surface
-triangle whose outer and inner triangles are both in the solid, at ``h`` to :data:`EXACT` of a thickness,
-the glass is exactly ``P + t N`` for ``|t| <= h/2`` with P and N blended in the triangle: the curved prism
-of :mod:`.solid`. Along the rim it is so only where the solid's rim wall over the edge is one flat quad
-(two triangles through the four paired vertices): a prism's rim wall then lies in its plane.
+face, about one thickness ``h`` away, and the inner face's triangles are the outer's, reversed) has an exact
+mid-surface: the midpoints of the pairs, with the pair's own vector over ``h`` as normal field (a unit normal
+to within the pairs' spread in distance). Then ``P +- h/2 N`` are the pair's two vertices themselves (to
+rounding), so over a mid-surface triangle whose outer and inner triangles are both in the solid the glass
+is exactly ``P + t N`` for ``|t| <= h/2`` with P and N blended in the triangle: the curved prism of
+:mod:`.solid`, whose caps are the solid's own two triangles. That holds for pairs whose distance is not
+exactly ``h``, such as a solid stored in float32 (every STL file, a mesh in the message): it is accepted
+where the pairs' distances are within :data:`SPREAD` of ``h`` (a surface with one thickness, rounded; a
+solid whose thickness varies more is cut). Along the rim it is so only where the solid's rim wall over the
+edge is one flat quad (two triangles through the four paired vertices, within :data:`EXACT` of a thickness):
+a prism's rim wall then lies in its plane.
 
 The cut (:mod:`.cut`) uses the prisms there and cuts only the other shards with manifold3d: the prisms are
 what manifold3d cuts from such a solid (tests prove it), found without its booleans.
@@ -21,14 +26,19 @@ from scipy.spatial import cKDTree
 
 from glass_fracture_api.enums import FaceKind
 
-#: Pairs whose distance differs from the thickness by more than this share of it are not exact.
+#: Rim wall quads whose fourth corner is off the plane of the other three by more than this share of a
+#: thickness are not flat; an inserted vertex off its triangle's blend by more is not in it.
 EXACT = 1e-9
+#: Pairs whose distance differs from the thickness by more than this share of it are not a surface with one
+#: thickness (float32 rounds a 6 mm pair at 1 m from the origin by about 2e-5 of it).
+SPREAD = 1e-3
 
 
 @dataclasses.dataclass
 class Offset:
-    """The part of a solid that is its mid-surface's offset: mid-surface vertices (V, 3) m and unit normals
-    (V, 3) that make it, the thickness (m), and its mid-surface triangles (K, 3), each triple sorted."""
+    """The part of a solid that is its mid-surface's offset: mid-surface vertices (V, 3) m and normals
+    (V, 3) that make it (pair vectors over the thickness), the thickness (m), and its mid-surface triangles
+    (K, 3), each triple sorted."""
 
     vertices: np.ndarray
     normals: np.ndarray
@@ -92,7 +102,8 @@ def pair_faces(v: np.ndarray, t: np.ndarray, kinds: np.ndarray, outer: np.ndarra
     ``used`` the solid's vertex id of each outer-face vertex, ``face_t`` the outer face's triangles in those
     ids, ``face_n`` its unit vertex normals, ``thickness`` the measured one. Returns (mid vertices, normals,
     thickness, :class:`Offset`), or None if under half the outer face's vertices pair (then the caller keeps
-    its own mid-surface). Unpaired vertices lie half the thickness in from the outer face, along its normals.
+    its own mid-surface). Unpaired vertices lie half the thickness in from the outer face, along its normals;
+    a paired one's normal is its pair's vector over the thickness (module doc).
     """
     o = v[used]
     if not inner.any():
@@ -113,10 +124,10 @@ def pair_faces(v: np.ndarray, t: np.ndarray, kinds: np.ndarray, outer: np.ndarra
     if not 0.0 < h <= 1.0:
         return None
     normals = face_n.copy()
-    normals[paired] = gap[paired] / d[paired, None]
+    normals[paired] = gap[paired] / h
     mid = o - 0.5 * h * face_n
     mid[paired] = 0.5 * (o[paired] + v[partner[paired]])
-    exact_v = paired & (np.abs(d - h) <= EXACT * h)
+    exact_v = paired & (np.abs(d - h) <= SPREAD * h)
     exact = paired_tri & np.all(exact_v[face_t], axis=1)
     # rim edges: the solid's rim wall over them must be one flat quad through the four paired vertices
     e = np.concatenate([face_t[:, [0, 1]], face_t[:, [1, 2]], face_t[:, [2, 0]]])
