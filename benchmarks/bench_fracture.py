@@ -7,7 +7,9 @@ Then a curved side window (a 1 m x 1 m section of a 1.2 m radius cylinder, 6 mm,
 flat pane at about 300 and 1,300 shards (issue #10: target <= 3x the flat pane's core time), three times: given
 as a surface with a thickness (its shards are the prisms, proven equal to the manifold3d cut by the tests), as a
 closed thin solid (prisms where it is exactly its mid-surface's offset, as this one is: core/shell.py; manifold3d
-cuts the rest), and as that solid with every shard cut with manifold3d (as a solid that is no offset would be);
+cuts the rest), as that solid written to a float32 STL file by trimesh and read back (its offset found to
+float32's rounding: prisms whose caps are the file's own faces), and as that solid with every shard cut with
+manifold3d (as a solid that is no offset would be);
 and the once-slow cases of issue #6
 against ordinary patterns of their shard counts, in ABBA order (target <= 2x).
 
@@ -170,12 +172,15 @@ def slow_table(slow) -> list[str]:
 def curved_window(materials):
     """The curved side window's contact: the flat default contact's impactor and glass, on the cylinder.
 
-    Returns (flat contact, the window as a surface with a thickness, the window as a closed thin solid, the same
-    solid with its offset region forgotten so that every shard is cut with manifold3d).
+    Returns (flat contact, the window as a surface with a thickness, the window as a closed thin solid, that
+    solid as a float32 STL file read back, the same solid with its offset region forgotten so that every
+    shard is cut with manifold3d).
     """
     import dataclasses
+    import tempfile
 
     import numpy as np
+    import trimesh
     from glass_fracture_node.core.curved import CurvedContact, CurvedPane
     from glass_fracture_node.core.surface import cylinder_section, thin_solid
     from glass_sim_node.mesh_pane import solid
@@ -186,27 +191,35 @@ def curved_window(materials):
     normal = surface.normals()[k]
     pane = CurvedPane(surface, flat.pane.thickness, flat.pane.material, flat.pane.framed)
     point = surface.vertices[k] + 0.5 * flat.pane.thickness * normal
-    mid, h, closed = thin_solid(*solid(surface.vertices, surface.triangles, flat.pane.thickness))
+    grown = solid(surface.vertices, surface.triangles, flat.pane.thickness)
+    mid, h, closed = thin_solid(*grown)
     given = CurvedPane(mid, h, flat.pane.material, flat.pane.framed, solid=closed)
+    with tempfile.TemporaryDirectory() as folder:
+        path = pathlib.Path(folder) / "window.stl"
+        trimesh.Trimesh(*grown, process=False).export(path)
+        loaded = trimesh.load(path, force="mesh", process=True)           # STL: float32, vertices merged on reading
+    mid32, h32, closed32 = thin_solid(np.asarray(loaded.vertices, float), np.asarray(loaded.faces, np.int64))
+    stl = CurvedPane(mid32, h32, flat.pane.material, flat.pane.framed, solid=closed32)
     forgotten = CurvedPane(mid, h, flat.pane.material, flat.pane.framed, solid=dataclasses.replace(closed, offset=None))
     return flat, *(CurvedContact(p, point, flat.velocity[2] * normal, flat.impactor_mass, flat.impactor_radius,
-                                 seed=flat.seed, contact_id=flat.contact_id) for p in (pane, given, forgotten))
+                                 seed=flat.seed, contact_id=flat.contact_id) for p in (pane, given, stl, forgotten))
 
 
 def curved_stages(repeats: int):
     """Median core time (ms) of the flat pane and the curved window per pattern, with shard counts.
 
     The flat pane, the window as a surface ("curved"), as a closed solid ("cut": prisms where it is exactly its
-    mid-surface's offset, manifold3d for the rest) and as that solid cut with manifold3d everywhere ("manifold")
+    mid-surface's offset, manifold3d for the rest), as that solid from a float32 STL file ("stl") and as that
+    solid cut with manifold3d everywhere ("manifold")
     run in turn, so all see the same load on a shared machine; the process CPU time (``time.process_time``) is
     reported beside the wall time, as it moves less with other jobs' load.
     """
     materials = load_materials()
-    flat, curved, cut, manifold = curved_window(materials)
+    flat, curved, cut, stl, manifold = curved_window(materials)
     rows = {}
     for radials, concentrics in CURVED_PATTERNS:
         overrides = {"radials": radials, "concentrics": concentrics}
-        pair = (("flat", flat), ("curved", curved), ("cut", cut), ("manifold", manifold))
+        pair = (("flat", flat), ("curved", curved), ("cut", cut), ("stl", stl), ("manifold", manifold))
         results = {label: run(contact, overrides) for label, contact in pair}       # warm-up
         wall = {label: [] for label, _ in pair}
         cpu = {label: [] for label, _ in pair}
@@ -220,7 +233,7 @@ def curved_stages(repeats: int):
                        {k: 1000 * v for k, v in results[label].seconds.items()},
                        1000 * statistics.median(cpu[label])) for label, _ in pair}
         rows[(radials, concentrics)] = row
-        for label in ("curved", "cut", "manifold"):
+        for label in ("curved", "cut", "stl", "manifold"):
             stages = row[label][2]
             print(f"[bench] {label} {radials} x {concentrics}: flat {row['flat'][1]} shards {row['flat'][0]:.0f} ms "
                   f"(CPU {row['flat'][3]:.0f}), {label} {row[label][1]} shards {row[label][0]:.0f} ms "
@@ -338,6 +351,7 @@ def main() -> int:
     for key in CURVED_PATTERNS:
         row = curved[key]
         for label, given in (("curved", "surface (prisms)"), ("cut", "closed solid (offset found: prisms)"),
+                             ("stl", "closed solid, float32 STL (offset found to rounding: prisms)"),
                              ("manifold", "closed solid (manifold3d cut of every shard)")):
             lines.append(f"| {key[0]} x {key[1]} | {given} | {row['flat'][1]} | {row['flat'][0]:.0f} | "
                          f"{row[label][1]} | {row[label][0]:.0f} | {row[label][0] / row['flat'][0]:.2f} | "
