@@ -317,14 +317,45 @@ def thin_solid_of(name: str) -> tuple[np.ndarray, np.ndarray]:
     return solid(surface.vertices, surface.triangles, h)
 
 
-def stl_solid_of(name: str, folder) -> tuple[np.ndarray, np.ndarray]:
-    """The closed thin solid of shape ``name`` written as an STL file (float32, no shared vertices) by trimesh and
-    read back as the node's file path reads it (vertices merged)."""
+def stl_solid_of(name: str, folder, mesh=None) -> tuple[np.ndarray, np.ndarray]:
+    """The closed thin solid of shape ``name`` (or ``mesh``) written as an STL file (float32, no shared vertices)
+    by trimesh and read back as the node's file path reads it (vertices merged)."""
     import trimesh
     path = pathlib.Path(folder) / f"{name}.stl"
-    trimesh.Trimesh(*thin_solid_of(name), process=False).export(path)
+    trimesh.Trimesh(*(mesh or thin_solid_of(name)), process=False).export(path)
     loaded = trimesh.load(path, force="mesh", process=True)
     return np.asarray(loaded.vertices, float), np.asarray(loaded.faces, np.int64)
+
+
+def flip_diagonals(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """The triangles with disjoint pairs of neighbours forming a convex quad re-split along its other diagonal."""
+    tri = np.asarray(triangles).tolist()
+    edge = {}
+    for k, (a, b, c) in enumerate(tri):
+        for x, y, z in ((a, b, c), (b, c, a), (c, a, b)):
+            edge[(x, y)] = (k, z)
+
+    def normal(a, b, c):
+        return np.cross(vertices[b] - vertices[a], vertices[c] - vertices[a])
+
+    done = set()
+    for (p, q), (i, r) in list(edge.items()):
+        j, s = edge.get((q, p), (i, r))
+        if i in done or j in done or j == i:
+            continue
+        up = normal(p, q, r) + normal(q, p, s)
+        if min(float(normal(q, r, s) @ up), float(normal(r, p, s) @ up)) <= 0:     # not convex: keep it
+            continue
+        tri[i], tri[j] = [q, r, s], [r, p, s]
+        done |= {i, j}
+    return np.array(tri, np.int64)
+
+
+def flipped_solid_of(name: str) -> tuple[np.ndarray, np.ndarray]:
+    """The closed thin solid of shape ``name`` with its inner face triangulated along the other diagonals."""
+    v, t = thin_solid_of(name)
+    inner = len(SHAPES[name][0]().triangles)                # the inner face first (:func:`thin_solid_of`)
+    return v, np.concatenate([flip_diagonals(v, t[:inner, ::-1])[:, ::-1], t[inner:]])
 
 
 def solid_contact(name: str, vertices: np.ndarray, triangles: np.ndarray, seed: int = 5) -> CurvedContact:
@@ -354,6 +385,16 @@ def stl_results(tmp_path_factory):
     out = {}
     for name in SHAPES:
         contact = solid_contact(name, *stl_solid_of(name, folder))
+        out[name] = (contact.pane.solid, run(contact, FEW))
+    return out
+
+
+@pytest.fixture(scope="module")
+def flipped_results():
+    """The same solids with their inner faces split along the quads' other diagonals (:func:`flipped_solid_of`)."""
+    out = {}
+    for name in SHAPES:
+        contact = solid_contact(name, *flipped_solid_of(name))
         out[name] = (contact.pane.solid, run(contact, FEW))
     return out
 
@@ -418,7 +459,7 @@ def _run_capturing_cut(contact):
     return shards, captured["args"]
 
 
-@pytest.mark.parametrize("fixture", ["cut_results", "stl_results", "manifold_results"])
+@pytest.mark.parametrize("fixture", ["cut_results", "stl_results", "flipped_results", "manifold_results"])
 @pytest.mark.parametrize("name", list(SHAPES))
 def test_cut_shards_are_closed_manifolds_that_fill_the_solid(request, fixture, name):
     """Shards cut from a closed solid: closed oriented 2-manifolds, volumes sum to the solid's, kinds marked."""
@@ -458,7 +499,7 @@ def test_cut_shards_are_closed_manifolds_that_fill_the_solid(request, fixture, n
     assert area[shards.face_kinds == FaceKind.CRACK].sum() > 0
 
 
-@pytest.mark.parametrize("fixture", ["cut_results", "stl_results", "manifold_results"])
+@pytest.mark.parametrize("fixture", ["cut_results", "stl_results", "flipped_results", "manifold_results"])
 @pytest.mark.parametrize("name", ["side_window", "bottle", "lamp_globe"])
 def test_cut_shards_do_not_overlap(request, fixture, name):
     """Points sampled through the solid lie each inside exactly one shard (winding number 1 there, 0 elsewhere)."""
@@ -541,17 +582,20 @@ def test_a_solid_grown_from_a_surface_gives_it_back_with_its_offset_region():
     faces_are_the_solids(mid3, h3, rounded)
 
 
-@pytest.mark.parametrize("stl", [False, True])
+@pytest.mark.parametrize("given", ["grown", "stl", "flipped", "flipped stl"])
 @pytest.mark.parametrize("name", list(SHAPES))
-def test_the_prisms_used_for_a_solid_are_its_manifold3d_cut(name, stl, tmp_path):
+def test_the_prisms_used_for_a_solid_are_its_manifold3d_cut(name, given, tmp_path):
     """Where a given solid is exactly its mid-surface's offset, its shards are prisms: shard by shard what
-    manifold3d cuts from it (equal volumes and centroids, their union no larger than their intersection). The
+    manifold3d cuts from it (equal volumes and centroids, an empty difference between them). The
     impact lies inside a mesh triangle (a vertex inserted there keeps the triangle's faces); the windshield's
     twisted rim walls and the globe's are cut. ``stl``: the solid as a float32 STL file, whose pairs are a thickness
     apart only to float32's rounding: the same prisms, their caps the file's own faces."""
     from glass_fracture_node.core.cut import cut
     _make, _h, material, xy, point = SHAPES[name]
-    mid, h, solid = thin_solid(*(stl_solid_of(name, tmp_path) if stl else thin_solid_of(name)), name)
+    v, t = flipped_solid_of(name) if "flipped" in given else thin_solid_of(name)
+    if "stl" in given:
+        v, t = stl_solid_of(name, tmp_path, (v, t))
+    mid, h, solid = thin_solid(v, t, name)
     p, n = on_surface(mid, xy, point)
     k = int(np.argmin(np.linalg.norm(mid.vertices - p, axis=1)))
     tri = mid.triangles[np.nonzero(np.any(mid.triangles == k, axis=1))[0][0]]
@@ -564,8 +608,14 @@ def test_the_prisms_used_for_a_solid_are_its_manifold3d_cut(name, stl, tmp_path)
     points, normals, h, cap, owner, count, rim_edge, density, solid, exact = args
     prism = np.ones(count, bool)
     prism[owner[~exact]] = False
-    assert prism.sum() >= count // 2
-    assert prism.all() == (name in ("side_window", "bottle"))
+    if "flipped" not in given:
+        assert prism.sum() >= count // 2
+        assert prism.all() == (name in ("side_window", "bottle"))
+    else:       # crossings inserted; the window's quads are flat, the windshield's gently bent, the others' more
+        assert prism.all() == (name == "side_window")
+        if name in ("side_window", "windshield"):
+            assert prism.sum() >= count // 2
+        assert len(mid.vertices) > len(SHAPES[name][0]().vertices) + 10
     cut_all = cut(solid, points, normals, h, cap, owner, count, rim_edge, density)
     assert len(cut_all) == len(shards)
     assert float(shards.volume.sum()) == pytest.approx(solid.volume, rel=1e-12)      # the solid's own volume
@@ -575,10 +625,11 @@ def test_the_prisms_used_for_a_solid_are_its_manifold3d_cut(name, stl, tmp_path)
         a, b = (manifold3d.Manifold(manifold3d.Mesh64(vert_properties=np.ascontiguousarray(v, np.float64),
                                                       tri_verts=np.ascontiguousarray(t, np.uint64)))
                 for v, t in (shards.mesh(i), cut_all.mesh(i)))
-        # the difference either way as union minus intersection: manifold3d's own difference of two meshes
-        # with faces a rounding apart can leave a shell of inside-out slivers (seen: 1e-5 of a bottle shard
-        # whose union and intersection agreed to 1e-15)
-        assert (a + b).volume() - (a ^ b).volume() < 1e-9 * shards.volume[i], f"shard {i}"
+        # the difference either way, as the two differences and as union minus intersection: manifold3d's
+        # difference or intersection of two meshes with faces a rounding apart can leave a shell of slivers
+        # (seen: 1e-5 of a bottle shard one way, the other way 1e-15); a real mismatch shows both ways
+        apart = min((a - b).volume() + (b - a).volume(), (a + b).volume() - (a ^ b).volume())
+        assert apart < 1e-9 * shards.volume[i], f"shard {i}"
 
 
 def test_an_impact_beside_a_mesh_edge_keeps_the_normal_field_smooth():

@@ -32,6 +32,10 @@ EXACT = 1e-9
 #: Pairs whose distance differs from the thickness by more than this share of it are not a surface with one
 #: thickness (float32 rounds a 6 mm pair at 1 m from the origin by about 2e-5 of it).
 SPREAD = 1e-3
+#: The two diagonals of a quad split differently on the two faces cross at a pair within this share of the
+#: thickness of it (they are apart by the thickness and the quad's bend); a quad bent more is cut (one bent
+#: by half a thickness took a crossing whose cells folded: its shards had 1e-8 more face than the solid).
+CROSSING = 0.1
 
 
 @dataclasses.dataclass
@@ -101,9 +105,11 @@ def pair_faces(v: np.ndarray, t: np.ndarray, kinds: np.ndarray, outer: np.ndarra
     ``v``, ``t``, ``kinds``: the solid; ``outer`` / ``inner`` (T,) masks of its two faces' triangles;
     ``used`` the solid's vertex id of each outer-face vertex, ``face_t`` the outer face's triangles in those
     ids, ``face_n`` its unit vertex normals, ``thickness`` the measured one. Returns (mid vertices, normals,
-    thickness, :class:`Offset`), or None if under half the outer face's vertices pair (then the caller keeps
-    its own mid-surface). Unpaired vertices lie half the thickness in from the outer face, along its normals;
-    a paired one's normal is its pair's vector over the thickness (module doc).
+    thickness, mid triangles, :class:`Offset`), or None if under half the outer face's vertices pair (then the
+    caller keeps its own mid-surface). Unpaired vertices lie half the thickness in from the outer face, along
+    its normals; a paired one's normal is its pair's vector over the thickness (module doc). A quad whose two
+    faces are split along different diagonals (:func:`_flipped_quads`) becomes four mid triangles about a new
+    vertex, exact too; the mid triangles are the outer face's otherwise.
     """
     o = v[used]
     if not inner.any():
@@ -114,8 +120,10 @@ def pair_faces(v: np.ndarray, t: np.ndarray, kinds: np.ndarray, outer: np.ndarra
     n_solid = np.int64(len(v))
     inner_keys = _keys(np.sort(t[inner], axis=1), n_solid)
     paired_tri = np.isin(_keys(np.sort(partner[face_t], axis=1), n_solid), inner_keys)
+    quads, quad_tris = _flipped_quads(face_t, ~paired_tri, partner, inner_keys, n_solid)
     paired = np.zeros(len(o), bool)
     paired[face_t[paired_tri].ravel()] = True
+    paired[quads.ravel()] = True
     if paired.mean() < 0.5:
         return None
     gap = o - v[partner]
@@ -129,10 +137,46 @@ def pair_faces(v: np.ndarray, t: np.ndarray, kinds: np.ndarray, outer: np.ndarra
     mid[paired] = 0.5 * (o[paired] + v[partner[paired]])
     exact_v = paired & (np.abs(d - h) <= SPREAD * h)
     exact = paired_tri & np.all(exact_v[face_t], axis=1)
+    if len(quads):
+        # the crossing of the quad's two diagonals (q-p on the outer face, r-s on the inner), on each of them
+        q, r, p, s = quads.T
+        a, u = mid[p] - mid[q], mid[s] - mid[r]
+        w = mid[q] - mid[r]
+        aa, au, uu = (np.einsum("ij,ij->i", x, y) for x, y in ((a, a), (a, u), (u, u)))
+        aw, uw = np.einsum("ij,ij->i", a, w), np.einsum("ij,ij->i", u, w)
+        den = np.maximum(aa * uu - au * au, 1e-300)
+        along_outer, along_inner = (au * uw - uu * aw) / den, (aa * uw - au * aw) / den
+        x_outer = o[q] + along_outer[:, None] * (o[p] - o[q])
+        x_inner = v[partner[r]] + along_inner[:, None] * (v[partner[s]] - v[partner[r]])
+        x_gap = x_outer - x_inner
+        x_d = np.linalg.norm(x_gap, axis=1)
+        ok = ((np.minimum(along_outer, along_inner) > 0.05) & (np.maximum(along_outer, along_inner) < 0.95)
+              & (np.abs(x_d - h) <= CROSSING * h) & np.all(exact_v[quads], axis=1))
+        # and the four triangles about the crossing face outwards on both faces (no fold)
+        x_n = x_gap / np.maximum(x_d, 1e-300)[:, None]
+        inner_v = v[partner[quads]]
+        for k in range(4):
+            c0, c1 = quads[:, k], quads[:, (k + 1) % 4]
+            for face, xs in ((o, x_outer), (None, x_inner)):
+                a0 = o[c0] if face is not None else inner_v[:, k]
+                a1 = o[c1] if face is not None else inner_v[:, (k + 1) % 4]
+                ok &= np.einsum("ij,ij->i", np.cross(a1 - a0, xs - a0), x_n) > 0
+        x = len(o) + np.arange(int(ok.sum()))
+        q, r, p, s = q[ok], r[ok], p[ok], s[ok]
+        mid = np.vstack([mid, 0.5 * (x_outer[ok] + x_inner[ok])])
+        normals = np.vstack([normals, x_gap[ok] / h])
+        exact_v = np.r_[exact_v, np.ones(len(x), bool)]
+        keep = np.ones(len(face_t), bool)
+        keep[quad_tris[ok].ravel()] = False
+        four = np.concatenate([np.stack(c, axis=1) for c in ((q, r, x), (r, p, x), (p, s, x), (s, q, x))])
+        face_t = np.concatenate([face_t[keep], four])
+        exact = np.r_[exact[keep], np.ones(len(four), bool)]
+        used = np.r_[used, np.full(len(x), -1)]
+        partner = np.r_[partner, np.full(len(x), -1)]
     # rim edges: the solid's rim wall over them must be one flat quad through the four paired vertices
     e = np.concatenate([face_t[:, [0, 1]], face_t[:, [1, 2]], face_t[:, [2, 0]]])
     e_tri = np.tile(np.arange(len(face_t)), 3)
-    m = np.int64(len(o))
+    m = np.int64(len(mid))
     fwd, back = e[:, 0] * m + e[:, 1], e[:, 1] * m + e[:, 0]
     rim = ~np.isin(fwd, back)
     if rim.any():
@@ -149,4 +193,41 @@ def pair_faces(v: np.ndarray, t: np.ndarray, kinds: np.ndarray, outer: np.ndarra
         off = np.abs(np.einsum("ij,ij->i", p2 - p0, normal)) / np.maximum(np.linalg.norm(normal, axis=1), 1e-300)
         flat = covered & (off <= EXACT * h) & exact_v[a] & exact_v[b]
         exact[e_tri[rim][~flat]] = False
-    return mid, normals, h, Offset(mid, normals, h, np.sort(face_t[exact], axis=1))
+    return mid, normals, h, face_t, Offset(mid, normals, h, np.sort(face_t[exact], axis=1))
+
+
+def _flipped_quads(face_t: np.ndarray, unpaired: np.ndarray, partner: np.ndarray, inner_keys: np.ndarray,
+                   n_solid: np.int64) -> tuple[np.ndarray, np.ndarray]:
+    """Quads whose outer face is split along one diagonal and whose inner face along the other.
+
+    Two outer triangles (p, q, r) and (q, p, s) that pair with no inner triangle, sharing the edge p-q, make
+    the quad (q, r, p, s) counter-clockwise; it is flipped if the inner face has the triangles over (q, r, s)
+    and (r, p, s) (their partners). Returns the quads (Q, 4) as (q, r, p, s) and their two triangles (Q, 2),
+    each triangle in one quad at most.
+    """
+    ids = np.nonzero(unpaired)[0]
+    if len(ids) < 2:
+        return np.zeros((0, 4), np.int64), np.zeros((0, 2), np.int64)
+    tri = face_t[ids]
+    m = np.int64(face_t.max() + 1)
+    e = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
+    opposite = np.concatenate([tri[:, 2], tri[:, 0], tri[:, 1]])
+    owner = np.tile(ids, 3)
+    fwd = e[:, 0] * m + e[:, 1]
+    order = np.argsort(fwd)
+    at = np.searchsorted(fwd[order], e[:, 1] * m + e[:, 0])
+    at = np.minimum(at, len(order) - 1)
+    twin = order[at]
+    found = (fwd[twin] == e[:, 1] * m + e[:, 0]) & (e[:, 0] < e[:, 1])       # each shared edge once
+    i, j = np.nonzero(found)[0], twin[found]
+    p, q, r, s = e[i, 0], e[i, 1], opposite[i], opposite[j]
+
+    def inner_has(x, y, z):
+        return np.isin(_keys(np.sort(partner[np.stack([x, y, z], axis=1)], axis=1), n_solid), inner_keys)
+
+    flipped = inner_has(q, r, s) & inner_has(r, p, s)
+    i, j, p, q, r, s = i[flipped], j[flipped], p[flipped], q[flipped], r[flipped], s[flipped]
+    pair = np.stack([owner[i], owner[j]], axis=1)
+    count = np.bincount(pair.ravel(), minlength=len(face_t))
+    alone = np.all(count[pair] == 1, axis=1)                      # a triangle in two candidate quads: neither
+    return np.stack([q, r, p, s], axis=1)[alone], pair[alone]

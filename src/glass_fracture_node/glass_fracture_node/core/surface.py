@@ -226,8 +226,8 @@ def thin_solid(vertices: np.ndarray, triangles: np.ndarray, label: str = "pane")
     if paired is None:
         return (Surface(face.vertices - 0.5 * thickness * face.normals(), face.triangles), thickness,
                 PaneSolid(v, t, kinds))
-    mid, normals, thickness, offset = paired
-    return Surface(mid, face.triangles, normals), thickness, PaneSolid(v, t, kinds, offset)
+    mid, normals, thickness, mid_triangles, offset = paired
+    return Surface(mid, mid_triangles, normals), thickness, PaneSolid(v, t, kinds, offset)
 
 
 def _distance(outer_corners: np.ndarray, inner_tris_corners: np.ndarray) -> float:
