@@ -364,3 +364,51 @@ def test_tempered_shards_wait_for_their_release_time():
     while world.time < c.time + 0.3:
         world.step()
     assert world.shard_centres()[far][2] < start[2] - 0.05          # then it falls
+
+
+def test_a_compound_shard_collides_with_every_vertex_of_its_pieces(tmp_path):
+    """A shard of several convex pieces goes to Bullet as a multi-object OBJ: each piece is the hull of all its
+    vertices, a prism's (2k) or any other count's (a curved shard's piece may have an odd count), and the pieces
+    after an odd one keep theirs. Probed with a point a tenth of the way in from every vertex."""
+    import pybullet
+    from glass_sim_node.convex import write_obj
+    pyramid = np.array([[0, 0, 0], [0.02, 0, 0], [0.02, 0.02, 0], [0, 0.02, 0], [0.01, 0.01, 0.015]])
+    box = np.array([[x, y, z] for z in (0.0, 0.006) for x, y in ((0.03, 0), (0.05, 0), (0.05, 0.02), (0.03, 0.02))])
+    path = tmp_path / "shard.obj"
+    write_obj(str(path), [pyramid, box])
+    c = pybullet.connect(pybullet.DIRECT)
+    try:
+        shape = pybullet.createCollisionShape(pybullet.GEOM_MESH, fileName=str(path), physicsClientId=c)
+        body = pybullet.createMultiBody(0, shape, physicsClientId=c)
+        probe = pybullet.createMultiBody(0, pybullet.createCollisionShape(pybullet.GEOM_SPHERE, radius=1e-5,
+                                                                          physicsClientId=c), physicsClientId=c)
+        for piece in (pyramid, box):
+            for vertex in piece:
+                point = vertex + 0.1 * (piece.mean(axis=0) - vertex)
+                pybullet.resetBasePositionAndOrientation(probe, point.tolist(), [0, 0, 0, 1], physicsClientId=c)
+                found = pybullet.getClosestPoints(probe, body, 0.01, physicsClientId=c)
+                assert found and min(cp[8] for cp in found) < 0      # inside the compound
+    finally:
+        pybullet.disconnect(c)
+
+
+
+def test_a_pane_falls_at_the_tight_contact_threshold_and_lands_at_bullets_own():
+    """While most of a pane's shards fly, the world steps at the 2 mm contact breaking threshold (neighbours
+    falling together do not pair); once they land, at Bullet's default (its manifolds keep resting contacts:
+    the value is also Bullet's factor on each shape's size for dropping contact points). The energy, sampled at
+    every step of the fall and the landing, never exceeds the budget (J)."""
+    from glass_sim_node.world import clusters
+    from glass_sim_node.world.swap import BULLET_BREAKING, CONTACT_BREAKING
+    world = make_world(scene_dict(**{"world.duration": 3.0}))
+    c = run_until_contact(world)
+    report = world.swap(c, shards_for(c))
+    steps, worst = [], report.energy_available
+    while world.time < c.time + 2.0:
+        world.step()
+        steps.append((world.time - c.time, clusters._breaking[0]))
+        worst = max(worst, world.energy())
+    assert worst <= 1.01 * report.energy_available
+    tight = [t for t, value in steps if value == CONTACT_BREAKING]
+    assert tight and min(tight) < 0.1 and max(tight) < 1.5       # from the first checks of the fall to the landing
+    assert steps[-1][1] == BULLET_BREAKING
