@@ -158,10 +158,11 @@ def thin_solid(vertices: np.ndarray, triangles: np.ndarray, label: str = "pane")
     A part narrower than :data:`RIM_WIDTH` thicknesses (twice its area over its perimeter) is rim; the
     others join the face they touch (a bottle's base across its sharp corner). The mid-surface is the
     outer face moved half the thickness inwards along its vertex normals, or, where the faces pair vertex to
-    vertex (a surface grown by a thickness), the pairs' midpoints with the pair directions as normals and the
-    pairs' median distance as thickness (:mod:`.shell`: the solid is then exactly the mid-surface's offset
-    there). The crack pattern is laid out on it; the shards are cut from the given solid itself (:mod:`.cut`),
-    faces SURFACE, rim EDGE.
+    vertex (a surface grown by a thickness, also rounded to float32 as in an STL file), the pairs' midpoints
+    with the pairs' vectors over the thickness as normals and the pairs' median distance as thickness
+    (:mod:`.shell`: the solid is then exactly the mid-surface's offset there, its faces at +-h/2). The crack
+    pattern is laid out on it; the shards are cut from the given solid itself (:mod:`.cut`), faces SURFACE,
+    rim EDGE.
     """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
