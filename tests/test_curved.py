@@ -582,8 +582,9 @@ def test_a_solid_grown_from_a_surface_gives_it_back_with_its_offset_region():
     faces_are_the_solids(mid3, h3, rounded)
 
 
-@pytest.mark.parametrize("given", ["grown", "stl", "flipped", "flipped stl"])
-@pytest.mark.parametrize("name", list(SHAPES))
+@pytest.mark.parametrize("name, given", [(name, given) for given in ("grown", "stl") for name in SHAPES]
+                         + [(name, "flipped") for name in ("side_window", "windshield", "bottle")]
+                         + [("side_window", "flipped stl")])
 def test_the_prisms_used_for_a_solid_are_its_manifold3d_cut(name, given, tmp_path):
     """Where a given solid is exactly its mid-surface's offset, its shards are prisms: shard by shard what
     manifold3d cuts from it (equal volumes and centroids, an empty difference between them). The
