@@ -5,6 +5,7 @@ import time
 import numpy as np
 import pybullet
 
+from glass_sim_node.world.parked import PARK_DEPTH
 from simutil import make_world, run_until_contact, scene_dict, shards_for
 
 FRAMED = {"panes.0.framed": True, "impactors.0.velocity": [0, 10, 1.0]}
@@ -57,6 +58,38 @@ def test_a_swap_with_parked_bodies_is_the_normal_swap():
     assert np.allclose(pa, pb, rtol=0, atol=1e-12)
     assert np.allclose(normal.shard_velocities(), ahead.shard_velocities(), rtol=0, atol=1e-12)
     assert np.isclose(normal.energy(), ahead.energy(), rtol=1e-12)
+
+
+def test_parked_bodies_wait_out_of_the_scene_and_come_back_as_built():
+    """Every body parked: while parked each waits its forecast's offset below its place (the impactor's path to the
+    contact is bit for bit that of a world with nothing parked); at the swap each is back where a body built there
+    would be, with its velocity, to the bit; and the shards collide as built ones do (none falls through the floor,
+    the same count of contact points as the normal swap after its first step)."""
+    normal = make_world(scene_dict(**FRAMED))
+    c = run_until_contact(normal)
+    shards = shards_for(c)
+    ahead = make_world(scene_dict(**FRAMED))
+    f = ahead.forecast(ahead.scene.impactors[0], 1.0)
+    _park(ahead, f, shards)
+    assert f.away[2] <= -PARK_DEPTH
+    for i, body in enumerate(f.bodies):
+        pos, _ = pybullet.getBasePositionAndOrientation(body, physicsClientId=ahead.client)
+        assert np.allclose(pos, f.layout.positions[i] + f.away, rtol=0, atol=1e-9)
+    c2 = run_until_contact(ahead)
+    for name in ("time", "point_world", "velocity", "normal"):
+        assert np.array_equal(getattr(c, name), getattr(c2, name)), name
+    a, b = normal.swap(c, shards), ahead.swap(c2, shards, parked=ahead.forecast_for(c2))
+    assert a.shards == b.shards and np.array_equal(a.measured_given, b.measured_given)
+    assert np.array_equal(normal.shard_poses()[2], ahead.shard_poses()[2])
+    assert np.array_equal(normal.shard_velocities(), ahead.shard_velocities())
+    for w in (normal, ahead):
+        w.step()
+    assert len(pybullet.getContactPoints(physicsClientId=normal.client)) == \
+        len(pybullet.getContactPoints(physicsClientId=ahead.client))
+    while ahead.time < c2.time + 0.6:
+        ahead.step()
+    assert ahead.lowest_shard_point() > -0.005                  # on the floor, not through it
+    assert ahead.shard_centres()[:, 2].min() < 0.5                # and they did fall that far
 
 
 def test_a_deflected_impactor_discards_the_parked_bodies():

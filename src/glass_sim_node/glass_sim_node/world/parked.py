@@ -11,14 +11,19 @@
   something), a pane no longer intact, or a forecast step passed without the contact voids the forecast.
 - **Parking.** Once the fracture node's shards are in, their bodies are built ahead, a few at a time within
   a wall-clock budget (:meth:`park_some`): each exactly as the swap would build it (shape, pose, friction,
-  restitution, margin; created with its mass, so Bullet steps it once it has one), then made static (mass 0),
-  without collision pairs (group and mask 0) and asleep. A diced pane that the swap groups into clusters gets
-  no parked bodies (the clusters are built at the swap); its shards are still there ahead.
+  restitution, margin, collision group and mask; created with its mass, so Bullet steps it once it has one),
+  then made static (mass 0), asleep, and moved far below the scene (:meth:`_park_offset`), where nothing that
+  moves comes and where static bodies have no contacts with each other. A diced pane that the swap groups into
+  clusters gets no parked bodies (the clusters are built at the swap); its shards are still there ahead.
 - **The real contact.** :meth:`forecast_for` gives the forecast only when it equals the real contact to
   rounding (same pane, impactor and index; point, velocity, normal and patch radius within the tolerances);
-  :meth:`Swap.swap` then gives each parked body its mass, inertia, collision group and velocity instead of
-  building it (the bodies not parked yet are built there). Otherwise the forecast is voided: its bodies are
-  removed, a few at a time, like they were built.
+  :meth:`Swap.swap` then gives each parked body its mass and inertia, moves it back to its place and gives it
+  its velocity instead of building it (the bodies not parked yet are built there). Its broadphase proxy, with
+  the filter a body built now has, lived through the wait: no proxy is rebuilt (changing a body's collision
+  filter rebuilds its proxy, and removing the old one scans every pair in the world, which made such an
+  activation grow with the square of the shard count), and the pairs between neighbours were made while parked.
+  The body was built at its place, so Bullet's interpolation transform (part of a moving body's bounds) is
+  there too. Otherwise the forecast is voided: its bodies are removed, a few at a time, like they were built.
 
 Momentum and energy at the swap are the normal path's exactly: each parked body gets the mass, inertia, pose and
 velocity a body built there would get, and moves as one does (the tests compare). The motion after the swap is
@@ -43,8 +48,10 @@ from ..scene import ImpactorSpec
 from .records import Contact, ShardSet
 from .swap import ShardLayout, shard_layout
 
-#: Bullet's default collision group, that of every moving shard (world/rest.py's MOVING_GROUP)
-MOVING_GROUP = 1
+#: m: how far below its place in the scene a parked body waits (plus the fall of the scene's duration)
+PARK_DEPTH = 1.0e4
+#: m: between the parked sets of two forecasts
+PARK_SPACING = 100.0
 
 
 @dataclasses.dataclass(eq=False)
@@ -64,6 +71,7 @@ class Forecast:
     hulls: list = dataclasses.field(default_factory=list)    # their collision hull vertices (body frame, m)
     built: int = 0                # bodies built so far (the next shard to park)
     layout: ShardLayout | None = None   # what the swap reads of the shards, made ahead
+    away: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))   # m: parked bodies' offset
     void: str = ""                # why the forecast no longer holds ('' while it does)
     # the node's bookkeeping: the request, its futures, when to repeat it and when the answer came (time.monotonic
     # s), whether the answer was taken up
@@ -101,6 +109,7 @@ class Parked:
         """At every build: the world's bodies are gone, so are the parked ones."""
         self.forecasts: list[Forecast] = []       # live forecasts, at most one per impactor
         self._removing: list[int] = []            # bodies of voided forecasts, still to remove
+        self._park_count = 0                      # forecasts parked since the build (their sets' places)
         self._shadow_bodies: dict[int, int] = {}  # id(impactor spec) -> its body in the shadow world
         if self._shadow_client is not None:
             pybullet.resetSimulation(physicsClientId=self._shadow_client)
@@ -240,6 +249,7 @@ class Parked:
             f.bodies, f.hulls, f.built = [], [], 0
             return False
         f.layout = shard_layout(pane, shards)
+        f.away = self._park_offset()
         f.bodies, f.hulls, f.built = [None] * n, [None] * n, 0
         return True
 
@@ -264,22 +274,39 @@ class Parked:
             while f.built < len(f.bodies) and time.monotonic() < deadline:
                 i = f.built
                 shape, hull = self._shard_shape(pane, f.shards, i, axes[i])
+                # built where the swap wants it (Bullet's interpolation transform stays there), then made static,
+                # asleep, and moved out of the scene: it keeps the collision group and mask of a shard built now
                 body = p.createMultiBody(float(f.shards.mass[i]), shape, basePosition=positions[i].tolist(),
                                          baseOrientation=orientations[i], useMaximalCoordinates=True,
                                          physicsClientId=c)
-                p.changeDynamics(body, -1, mass=0.0, **dynamics, physicsClientId=c)
-                p.setCollisionFilterGroupMask(body, -1, 0, 0, physicsClientId=c)
-                p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_SLEEP, physicsClientId=c)
+                p.changeDynamics(body, -1, mass=0.0, activationState=p.ACTIVATION_STATE_SLEEP, **dynamics,
+                                 physicsClientId=c)
+                p.resetBasePositionAndOrientation(body, (positions[i] + f.away).tolist(), orientations[i],
+                                                  physicsClientId=c)
                 f.bodies[i], f.hulls[i] = body, hull
                 f.built += 1
                 done += 1
         return done
 
-    def _unpark(self, body: int, mass: float, moments: np.ndarray) -> None:
-        """A parked body becomes what the swap builds: its mass and inertia, awake, colliding with everything."""
+    def _park_offset(self) -> np.ndarray:
+        """m, world: where parked bodies wait, relative to their place in the scene: PARK_DEPTH below it, and
+        deeper than anything falls in the scene's duration (2 g T^2, four times a free fall from rest), so nothing
+        moving ever comes near them; each forecast's set apart from the others by PARK_SPACING."""
+        self._park_count += 1
+        w = self.scene.world
+        depth = PARK_DEPTH + 2.0 * float(np.linalg.norm(w.gravity)) * float(w.duration) ** 2
+        return np.array([PARK_SPACING * self._park_count, 0.0, -depth])
+
+    def _unpark(self, body: int, mass: float, moments: np.ndarray, position: np.ndarray, orientation) -> None:
+        """A parked body becomes what the swap builds: its mass and inertia, awake, at its place in the scene.
+
+        Its broadphase proxy and filter were there all along (no proxy rebuilt: Bullet's filter change removes a
+        proxy's pairs by a scan of every pair in the world); moving it back only updates its bounds. The move
+        zeroes its velocity: the swap sets that after."""
+        c = self.client
         pybullet.changeDynamics(body, -1, mass=mass, localInertiaDiagonal=moments.tolist(),
-                                activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING, physicsClientId=self.client)
-        pybullet.setCollisionFilterGroupMask(body, -1, MOVING_GROUP, -1, physicsClientId=self.client)
+                                activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING, physicsClientId=c)
+        pybullet.resetBasePositionAndOrientation(body, position.tolist(), orientation, physicsClientId=c)
 
     def _close_shadow(self) -> None:
         if self._shadow_client is not None and pybullet.isConnected(self._shadow_client):

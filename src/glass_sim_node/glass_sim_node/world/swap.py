@@ -90,7 +90,7 @@ class Swap:
                                  activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING,
                                  **self._shard_dynamics(material), physicsClientId=c)
             else:
-                self._unpark(body, mass, moments[i])
+                self._unpark(body, mass, moments[i], positions[i], orientations[i])
             hull_vertices.append(hull)
             p.resetBaseVelocity(body, transfer.shard_velocities[i].tolist(), [0, 0, 0], physicsClientId=c)
             if release is not None and release[i] > 0.5 * self.dt:   # held in place until the front frees it
