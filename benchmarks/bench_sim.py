@@ -15,6 +15,10 @@
    forecast on (the sim's default, pre-fracture) the shards are asked for and parked during the flight, and
    build is then giving the parked bodies their motion (and building those not parked in time); the same run
    with forecast:=false gives the path without it.
+   Latency at the issue's shard counts (about 300, 1,300 and 3,200: patterns 10 x 6, 32 x 16 and 91 x 46 break
+   the window into 294, 1,314 and 3,131 shards under that throw): both nodes as processes, in real time and in
+   lockstep, with the forecast and without it, the four modes in ABBA order (--latency-passes passes, forwards
+   then backwards), medians of the latency and of each stage.
 3. A laminated tempered pane (0.2 m square, two 3 mm tempered plies: about 2,100 shards and 4,400 interlayer
    joints) struck at 10 m/s: median world step after the swap, the sheet's share of it, the real-time factor
    (target >= 0.05); the sim runs a world holding a sheet at a 2 mm contact breaking threshold (Bullet's
@@ -120,7 +124,7 @@ def overhead(radials: int, concentrics: int, sim_seconds: float):
 
 
 def delivered(radials: int, concentrics: int, domain: int, tmp: pathlib.Path, seconds: float = 3.0,
-              forecast: bool = True, lead: float = 1.9):
+              forecast: bool = True, lead: float = 1.9, real_time: bool = True):
     params = tmp / f"fracture_{radials}.yaml"
     params.write_text(f"fracture_node:\n  ros__parameters:\n    radials: {radials}\n    concentrics: {concentrics}\n")
     scene = yaml.safe_load((ROOT / "config" / "scenes" / "demo.yaml").read_text())
@@ -133,7 +137,8 @@ def delivered(radials: int, concentrics: int, domain: int, tmp: pathlib.Path, se
     scene_path.write_text(yaml.safe_dump(scene))
     fracture = ros2_run("glass_fracture_node", "fracture_node", "--ros-args", "--params-file", str(params),
                         domain_id=domain, log_path=tmp / "fracture.log")
-    sim = ros2_run("glass_sim_node", "sim_node", "--ros-args", "-p", f"scene:={scene_path}", "-p", "real_time:=true",
+    sim = ros2_run("glass_sim_node", "sim_node", "--ros-args", "-p", f"scene:={scene_path}",
+                   "-p", f"real_time:={str(real_time).lower()}",
                    "-p", "start_paused:=true", "-p", "marker_rate:=0.0", "-p", "swap_timeout:=60.0",
                    "-p", f"forecast:={str(forecast).lower()}", domain_id=domain, log_path=tmp / "sim.log")
     context = rclpy.Context()
@@ -161,8 +166,8 @@ def delivered(radials: int, concentrics: int, domain: int, tmp: pathlib.Path, se
         while time.monotonic() - start < seconds:
             executor.spin_once(timeout_sec=0.01)
         window = [a for a in arrivals if a >= start]
-        rate = len(window) / seconds
-        if swap.get("forecast"):
+        rate = len(window) / seconds if seconds > 0 else 0.0
+        if swap.get("forecast") and seconds > 0:
             print(f"[bench]   the forecast's answer came {swap['forecast_lead']:.3f} s before the contact", flush=True)
         return rate, swap["latency"], swap["shards"], swap["stages"], swap["fracture_seconds"], swap.get("parked", 0)
     finally:
@@ -170,6 +175,58 @@ def delivered(radials: int, concentrics: int, domain: int, tmp: pathlib.Path, se
         context.try_shutdown()
         stop(sim)
         stop(fracture)
+
+
+#: the issue's latency targets: (shards, contact -> shards moving in the world, s)
+LATENCY_TARGETS = ((300, 0.050), (1300, 0.250), (3200, 1.0))
+#: (label, real time, forecast) of the latency runs, in the order of one pass (the next pass runs it backwards)
+LATENCY_MODES = (("real time, forecast", True, True), ("real time, forecast off", True, False),
+                 ("lockstep, forecast", False, True), ("lockstep, forecast off", False, False))
+
+
+def latencies(patterns, domain: int, tmp: pathlib.Path, lead: float, passes: int):
+    """Contact -> shards moving in the world with both nodes as processes, at the issue's shard counts: every
+    pattern in every mode of LATENCY_MODES, the modes in ABBA order (A B C D, then D C B A, ...) over ``passes``
+    passes; per pattern and mode the median latency and the median of each stage (s), and the shard count."""
+    out = {}
+    for radials, concentrics in patterns:
+        runs = {label: [] for label, _, _ in LATENCY_MODES}
+        for k in range(passes):
+            for label, real_time, forecast in (LATENCY_MODES if k % 2 == 0 else LATENCY_MODES[::-1]):
+                _, seconds, shards, stages, fracture, parked = delivered(
+                    radials, concentrics, domain, tmp, seconds=0.0, forecast=forecast, lead=lead, real_time=real_time)
+                runs[label].append((seconds, shards, stages, fracture, parked))
+                print(f"[bench] latency {radials} x {concentrics}, {label}: {shards} shards, {1000 * seconds:.0f} ms ("
+                      + ", ".join(f"{k} {1000 * v:.0f}" for k, v in stages.items())
+                      + f" ms; fracture {1000 * fracture:.0f} ms; {parked} parked)", flush=True)
+        row = {}
+        for label, rows in runs.items():
+            names = rows[0][2].keys()
+            row[label] = (statistics.median(r[0] for r in rows), rows[0][1],
+                          {n: statistics.median(r[2][n] for r in rows) for n in names},
+                          statistics.median(r[3] for r in rows))
+        out[(radials, concentrics)] = row
+    return out
+
+
+def latency_lines(results, passes: int, lead: float) -> list[str]:
+    """The latency table and its per-stage lines."""
+    labels = [label for label, _, _ in LATENCY_MODES]
+    lines = ["", "Contact -> shards moving in the world, both nodes as processes (ms, medians of "
+             f"{passes} runs per mode taken in ABBA order; the ball thrown level from {lead:g} s of flight, so "
+             "the forecast's answer is in before the contact):", "",
+             "| pattern | shards | target ms | " + " | ".join(f"{label} ms" for label in labels) + " |",
+             "|---|---|---|" + "---|" * len(labels)]
+    for (radials, concentrics), row in results.items():
+        shards = row[labels[0]][1]
+        target = min(LATENCY_TARGETS, key=lambda t: abs(t[0] - shards))
+        lines.append(f"| {radials} x {concentrics} | {shards} | {1000 * target[1]:.0f} (at {target[0]:,}) | "
+                     + " | ".join(f"{1000 * row[label][0]:.0f}" for label in labels) + " |")
+    for label in labels:
+        lines += ["", f"Stages, {label} (ms): " + "; ".join(
+            f"{row[label][1]} shards: " + ", ".join(f"{k} {1000 * v:.0f}" for k, v in row[label][2].items())
+            + f" (fracture {1000 * row[label][3]:.0f})" for row in results.values())]
+    return lines
 
 
 def tempered(sim_seconds: float, window: float = 0.25):
@@ -272,12 +329,21 @@ def main() -> int:
                         help="s after the break of the 16,000-fragment tempered pane to step (0 = skip it)")
     parser.add_argument("--lead", type=float, default=1.9, metavar="SECONDS",
                         help="s of the ball's flight before the contact in the two-process runs (default 1.9)")
+    parser.add_argument("--latency-patterns", default="10x6,32x16,91x46",
+                        help="radials x concentrics of the latency runs: with the --lead throw they break the window "
+                             "into about 300, 1,300 and 3,200 shards, the issue's counts (default 10x6,32x16,91x46)")
+    parser.add_argument("--latency-passes", type=int, default=2, metavar="N",
+                        help="passes over the latency modes, alternately forwards and backwards (default 2; 0 = skip)")
+    parser.add_argument("--latency-only", action="store_true", help="only the latency runs")
     parser.add_argument("--laminated", choices=("on", "off", "only"), default="on",
                         help="the laminated tempered pane's case (default: on, after the others)")
     args = parser.parse_args()
     patterns = [tuple(int(n) for n in item.split("x")) for item in args.patterns.split(",")]
+    latency_patterns = [tuple(int(n) for n in item.split("x")) for item in args.latency_patterns.split(",") if item]
     if args.laminated == "only":
-        patterns, args.tempered = [], 0.0
+        patterns, args.tempered, args.latency_passes = [], 0.0, 0
+    if args.latency_only:
+        patterns, args.tempered, args.laminated = [], 0.0, "off"
     out = pathlib.Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     domain = int(os.environ.get("ROS_DOMAIN_ID", "57"))
@@ -306,7 +372,9 @@ def main() -> int:
             rate, latency, stages = runs[True]
             rows.append((radials, concentrics, shards, bare, tick, dt, rate, latency, swap_s, rest, stages,
                          runs[False][1], runs[False][2]))
-    lines = [f"Machine: {machine()}. Physics 240 Hz; the first 2 s / 1 s / 0.4 s after the break; "
+        if args.latency_passes > 0:
+            timed = latencies(latency_patterns, domain, pathlib.Path(tmp), args.lead, args.latency_passes)
+    lines = [] if not rows else [f"Machine: {machine()}. Physics 240 Hz; the first 2 s / 1 s / 0.4 s after the break; "
              "medians over single steps taken in ABBA order (bare, node, node, bare, ...); the pile "
              f"{REST_AFTER:g} s after the break: median of {REST_STEPS} node steps.", "",
              "| pattern | shards | bare pybullet ms/step | node ms/step | overhead ratio | real-time factor "
@@ -318,10 +386,12 @@ def main() -> int:
         lines.append(f"| {radials} x {concentrics} | {shards} | {1000 * bare:.2f} | {1000 * tick:.2f} | "
                      f"{tick / bare:.3f} | {dt / tick:.2f} | {100 * rest / dt:.1f} % | {1000 * swap_s:.0f} | "
                      f"{rate:.1f} Hz | {1000 * latency:.0f} | {1000 * plain:.0f} |")
-    for label, column in (("forecast (pre-fracture)", 10), ("forecast off", 12)):
+    for label, column in (("forecast (pre-fracture)", 10), ("forecast off", 12)) if rows else ():
         lines += ["", f"Two processes, {label}, contact -> shards moving, per stage (ms): "
                   + "; ".join(f"{row[2]} shards: " + ", ".join(f"{k} {1000 * v:.0f}" for k, v in row[column].items())
                               for row in rows)]
+    if args.latency_passes > 0:
+        lines += latency_lines(timed, args.latency_passes, args.lead)
     if args.tempered > 0:
         n, fracture_s, swap_s, dt, ticks, windows = tempered(args.tempered)
         print(f"[bench] tempered 1 m^2, N50 = 40: {n} fragments, fracture {1000 * fracture_s:.0f} ms, swap "
