@@ -5,7 +5,7 @@ import time
 import numpy as np
 import pybullet
 
-from glass_sim_node.world.parked import PARK_DEPTH
+from glass_sim_node.world.parked import PARK_HEIGHT
 from simutil import make_world, run_until_contact, scene_dict, shards_for
 
 FRAMED = {"panes.0.framed": True, "impactors.0.velocity": [0, 10, 1.0]}
@@ -61,17 +61,28 @@ def test_a_swap_with_parked_bodies_is_the_normal_swap():
 
 
 def test_parked_bodies_wait_out_of_the_scene_and_come_back_as_built():
-    """Every body parked: while parked each waits its forecast's offset below its place (the impactor's path to the
-    contact is bit for bit that of a world with nothing parked); at the swap each is back where a body built there
-    would be, with its velocity, to the bit; and the shards collide as built ones do (none falls through the floor,
-    the same count of contact points as the normal swap after its first step)."""
+    """Every body parked and its pairs warmed: while parked each waits its forecast's offset above its place and
+    touches nothing (the impactor's path to the contact is bit for bit that of a world with nothing parked); at the
+    swap each is back where a body built there would be, with its velocity, to the bit; and the shards collide as
+    built ones do (none falls through the floor, the same count of contact points as the normal swap after its
+    first step)."""
     normal = make_world(scene_dict(**FRAMED))
     c = run_until_contact(normal)
     shards = shards_for(c)
     ahead = make_world(scene_dict(**FRAMED))
     f = ahead.forecast(ahead.scene.impactors[0], 1.0)
     _park(ahead, f, shards)
-    assert f.away[2] <= -PARK_DEPTH
+    assert f.away[2] >= PARK_HEIGHT
+    parked = set(f.bodies)
+
+    def touching() -> list:
+        return [cp[1:3] for cp in pybullet.getContactPoints(physicsClientId=ahead.client)
+                if cp[1] in parked or cp[2] in parked]
+
+    assert not touching() and ahead.parking()
+    while ahead.parking():                                       # their pairs warmed, a batch at a time
+        ahead.park_some(time.monotonic() + 2e-4)
+    assert f.warm and f.warmed == len(shards.mass) and not touching()
     for i, body in enumerate(f.bodies):
         pos, _ = pybullet.getBasePositionAndOrientation(body, physicsClientId=ahead.client)
         assert np.allclose(pos, f.layout.positions[i] + f.away, rtol=0, atol=1e-9)

@@ -12,7 +12,7 @@
 - **Parking.** Once the fracture node's shards are in, their bodies are built ahead, a few at a time within
   a wall-clock budget (:meth:`park_some`): each exactly as the swap would build it (shape, pose, friction,
   restitution, margin, collision group and mask; created with its mass, so Bullet steps it once it has one),
-  then made static (mass 0), asleep, and moved far below the scene (:meth:`_park_offset`), where nothing that
+  then made static (mass 0), asleep, and moved far above the scene (:meth:`_park_offset`), where nothing that
   moves comes and where static bodies have no contacts with each other. A diced pane that the swap groups into
   clusters gets no parked bodies (the clusters are built at the swap); its shards are still there ahead.
 - **The real contact.** :meth:`forecast_for` gives the forecast only when it equals the real contact to
@@ -48,10 +48,12 @@ from ..scene import ImpactorSpec
 from .records import Contact, ShardSet
 from .swap import ShardLayout, shard_layout
 
-#: m: how far below its place in the scene a parked body waits (plus the fall of the scene's duration)
-PARK_DEPTH = 1.0e4
+#: m: how far above the scene a parked body waits, at the least (world/parked.py, Parked._park_offset)
+PARK_HEIGHT = 1.0e4
 #: m: between the parked sets of two forecasts
 PARK_SPACING = 100.0
+#: parked bodies woken for one collision detection pass that warms their pairs (about 2 ms for 32 shards)
+WARM_BATCH = 32
 
 
 @dataclasses.dataclass(eq=False)
@@ -70,6 +72,7 @@ class Forecast:
     bodies: list = dataclasses.field(default_factory=list)   # parked body per shard (None: not built, or taken)
     hulls: list = dataclasses.field(default_factory=list)    # their collision hull vertices (body frame, m)
     built: int = 0                # bodies built so far (the next shard to park)
+    warmed: int = 0               # bodies whose pairs were warmed (Parked._warm_some), in build order
     layout: ShardLayout | None = None   # what the swap reads of the shards, made ahead
     away: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))   # m: parked bodies' offset
     void: str = ""                # why the forecast no longer holds ('' while it does)
@@ -91,6 +94,11 @@ class Forecast:
     def complete(self) -> bool:
         """Every shard's body is parked (or the shards need none: clusters, a failed or holding answer)."""
         return self.shards is not None and self.built >= len(self.bodies)
+
+    @property
+    def warm(self) -> bool:
+        """Every parked body built and its pairs warmed (or nothing to park)."""
+        return self.complete and self.warmed >= len(self.bodies)
 
     def take(self, i: int) -> tuple[int | None, np.ndarray | None]:
         """Shard ``i``'s parked body and hull, once (None, None: build it now)."""
@@ -234,7 +242,7 @@ class Parked:
     def discard(self, f: Forecast) -> None:
         """Its parked bodies go (removed a few at a time by :meth:`park_some`); nothing more is built for it."""
         self._removing += [b for b in f.bodies if b is not None]
-        f.bodies, f.hulls, f.built = [], [], 0
+        f.bodies, f.hulls, f.built, f.warmed = [], [], 0, 0
         f.void = f.void or "discarded"
 
     # -- parking ------------------------------------------------------------------------------------
@@ -255,18 +263,21 @@ class Parked:
 
     def parking(self) -> bool:
         """Whether bodies are still to be parked or removed."""
-        return bool(self._removing) or any(f.shards is not None and not f.complete for f in self.forecasts)
+        return bool(self._removing) or any(f.shards is not None and not f.warm for f in self.forecasts)
 
     def park_some(self, deadline: float) -> int:
-        """Remove voided bodies, then park bodies for the forecasts, until ``deadline`` (time.monotonic s);
-        the number of bodies removed or built."""
+        """Remove voided bodies, then park bodies for the forecasts and warm their pairs, until ``deadline``
+        (time.monotonic s); the number of bodies removed, built or warmed."""
         p, c = pybullet, self.client
         done = 0
         while self._removing and time.monotonic() < deadline:
             p.removeBody(self._removing.pop(), physicsClientId=c)
             done += 1
         for f in self.forecasts:
-            if f.shards is None or f.complete:
+            if f.shards is None or f.warm:
+                continue
+            if f.complete:              # built: its pairs are warmed next
+                done += self._warm_some(f, deadline)
                 continue
             pane = self._pane(f.contact.pane)
             dynamics = self._shard_dynamics(self._material(pane.spec))
@@ -286,16 +297,47 @@ class Parked:
                 f.bodies[i], f.hulls[i] = body, hull
                 f.built += 1
                 done += 1
+            if f.complete:
+                done += self._warm_some(f, deadline)
         return done
 
+    def _warm_some(self, f: Forecast, deadline: float) -> int:
+        """Bullet's collision algorithms and contact manifolds of the parked bodies' pairs, made ahead, WARM_BATCH
+        bodies a time until ``deadline`` (time.monotonic s): each batch woken, one collision detection pass of the
+        world (no dynamics: nothing moves, no velocity changes), asleep again; the number of bodies warmed.
+
+        Two static bodies asleep have no narrowphase, so these pairs keep what the pass made, and the swap moves
+        the bodies together: the first step after it finds the pairs' algorithms built and their contact points
+        in place instead of making them for every pair in that one step."""
+        p, c = pybullet, self.client
+        start = f.warmed
+        while f.warmed < len(f.bodies) and time.monotonic() < deadline:
+            batch = [b for b in f.bodies[f.warmed:f.warmed + WARM_BATCH] if b is not None]
+            for body in batch:
+                p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_WAKE_UP, physicsClientId=c)
+            p.performCollisionDetection(physicsClientId=c)
+            for body in batch:
+                p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_SLEEP, physicsClientId=c)
+            f.warmed = min(len(f.bodies), f.warmed + WARM_BATCH)
+        return f.warmed - start
+
     def _park_offset(self) -> np.ndarray:
-        """m, world: where parked bodies wait, relative to their place in the scene: PARK_DEPTH below it, and
-        deeper than anything falls in the scene's duration (2 g T^2, four times a free fall from rest), so nothing
-        moving ever comes near them; each forecast's set apart from the others by PARK_SPACING."""
+        """m, world: where parked bodies wait, relative to their place in the scene: PARK_HEIGHT above the scene's
+        highest pane or impactor, plus how far anything could rise within the scene's duration T at the fastest
+        speed the scene gives (T (v + |g| T): no body in the scene comes near); each forecast's set PARK_SPACING
+        from the others. Above, not below: far below the ground its infinite plane would touch them."""
         self._park_count += 1
         w = self.scene.world
-        depth = PARK_DEPTH + 2.0 * float(np.linalg.norm(w.gravity)) * float(w.duration) ** 2
-        return np.array([PARK_SPACING * self._park_count, 0.0, -depth])
+        duration, g = float(w.duration), float(np.linalg.norm(w.gravity))
+        tops, speeds = [p.spec.pose.position[2] for p in self.panes], [0.0]
+        for spec in self.scene.impactors:
+            keys = [k[1] for k in spec.keyframes] or [spec.pose.position]
+            tops += [float(k[2]) for k in keys]
+            speeds.append(float(np.linalg.norm(spec.velocity)))
+            speeds += [float(np.linalg.norm(b[1] - a[1]) / (b[0] - a[0])) for a, b in zip(spec.keyframes,
+                                                                                           spec.keyframes[1:])]
+        rise = max(tops) + PARK_HEIGHT + duration * (max(speeds) + g * duration)
+        return np.array([PARK_SPACING * self._park_count, 0.0, rise])
 
     def _unpark(self, body: int, mass: float, moments: np.ndarray, position: np.ndarray, orientation) -> None:
         """A parked body becomes what the swap builds: its mass and inertia, awake, at its place in the scene.
