@@ -6,7 +6,8 @@ forecast contact goes to the fracture node through its ``fracture`` service (a F
 overrides, so nothing appears on ``shards``), with the contact id and seed the real contact will have. The
 answer's shards are parked in the world: in real time a few bodies per step, in the time the step would sleep;
 in lockstep the world waits for the answer at the forecast and parks every body at once (the same sim step each
-run, so a lockstep run stays deterministic).
+run, so a lockstep run stays deterministic; for the same reason a lockstep sim whose fracture node is there but whose
+``fracture`` service is not discovered yet waits for it once, up to SERVICE_DISCOVERY s).
 
 At the real contact a forecast that equals it to rounding (:func:`World.forecast_for`) is used at once: the
 ContactEvent still goes out on ``contacts`` (recorders see it; the fracture node answers it on ``shards`` from
@@ -40,6 +41,8 @@ RESEND_INTERVAL = 1.0
 FORECAST_EVERY = 0.1
 #: s of wall clock a real-time step keeps free after parking, before its next step is due
 PARK_MARGIN = 0.0005
+#: s a lockstep sim waits, once, for the ``fracture`` service of a fracture node that listens on ``contacts``
+SERVICE_DISCOVERY = 5.0
 
 
 class Prefracture:
@@ -52,6 +55,7 @@ class Prefracture:
         self._forecasts: dict[int, object] = {}      # contact id -> world Forecast asked for (or being used)
         self._next_forecast: dict[int, int] = {}     # id(impactor spec) -> world step of the next attempt
         self._changed_node = ""                        # a node whose parameters changed since the last check
+        self._service_waited = False                   # lockstep waited once for the service's discovery
         self.create_subscription(ParameterEvent, "/parameter_events", self._on_parameter_event, 100)
 
     def _reset_prefracture(self) -> None:
@@ -90,7 +94,7 @@ class Prefracture:
                                                                     for f in world.forecasts):
                 continue
             self._next_forecast[key] = world.steps + every
-            if not self.fracture_client.service_is_ready():
+            if not self.fracture_client.service_is_ready() and not (not real_time and self._discover_service()):
                 continue
             f = world.forecast(imp.spec, self._horizon)
             if f is None or not world.breaks(f.contact):
@@ -107,6 +111,19 @@ class Prefracture:
                     self._park(f)
         if not real_time and world.parking():
             world.park_some(math.inf)
+
+    def _discover_service(self) -> bool:
+        """Lockstep: a fracture node is there (it listens on ``contacts`` and publishes ``shards``) but its service
+        is not discovered yet: wait up to SERVICE_DISCOVERY s for it, once in the node's life, so that whether a
+        lockstep run forecasts does not depend on how fast discovery was."""
+        if self._service_waited or self.contacts_pub.get_subscription_count() == 0 \
+                or self.shards_sub.get_publisher_count() == 0:
+            return False
+        self._service_waited = True
+        deadline = time.monotonic() + SERVICE_DISCOVERY
+        while not self.fracture_client.service_is_ready() and time.monotonic() < deadline and not self._stop:
+            time.sleep(0.01)
+        return self.fracture_client.service_is_ready()
 
     def _void_on_parameter_change(self) -> None:
         """Another node's parameters changed: every forecast not yet swapped goes (its answer may be stale)."""
