@@ -61,31 +61,24 @@ def test_a_swap_with_parked_bodies_is_the_normal_swap():
 
 
 def test_parked_bodies_wait_out_of_the_scene_and_come_back_as_built():
-    """Every body parked and its pairs warmed: while parked each waits its forecast's offset above its place and
-    touches nothing (the impactor's path to the contact is bit for bit that of a world with nothing parked); at the
-    swap each is back where a body built there would be, with its velocity, to the bit; and the shards collide as
-    built ones do (none falls through the floor, the same count of contact points as the normal swap after its
-    first step)."""
+    """Every body parked: while parked each waits far above the scene on a spot of its own (no two bounds overlap,
+    so no broadphase pairs among them) and touches nothing (the impactor's path to the contact is bit for bit
+    that of a world with nothing parked); at the swap each is back where a body built there would be, with its
+    velocity, to the bit; and the shards collide as built ones do (none falls through the floor, the same count
+    of contact points as the normal swap after its first step)."""
     normal = make_world(scene_dict(**FRAMED))
     c = run_until_contact(normal)
     shards = shards_for(c)
     ahead = make_world(scene_dict(**FRAMED))
     f = ahead.forecast(ahead.scene.impactors[0], 1.0)
     _park(ahead, f, shards)
-    assert f.away[2] >= PARK_HEIGHT
+    assert f.complete and not ahead.parking()
+    bounds = np.array([sum(pybullet.getAABB(b, physicsClientId=ahead.client), ()) for b in f.bodies])
+    assert bounds[:, 2].min() >= PARK_HEIGHT
+    bounds = bounds[np.argsort(bounds[:, 0])]
+    assert np.all(bounds[1:, 0] > bounds[:-1, 3])                # apart along the row
     parked = set(f.bodies)
-
-    def touching() -> list:
-        return [cp[1:3] for cp in pybullet.getContactPoints(physicsClientId=ahead.client)
-                if cp[1] in parked or cp[2] in parked]
-
-    assert not touching() and ahead.parking()
-    while ahead.parking():                                       # their pairs warmed, a batch at a time
-        ahead.park_some(time.monotonic() + 2e-4)
-    assert f.warm and f.warmed == len(shards.mass) and not touching()
-    for i, body in enumerate(f.bodies):
-        pos, _ = pybullet.getBasePositionAndOrientation(body, physicsClientId=ahead.client)
-        assert np.allclose(pos, f.layout.positions[i] + f.away, rtol=0, atol=1e-9)
+    assert not [cp for cp in pybullet.getContactPoints(physicsClientId=ahead.client) if {cp[1], cp[2]} & parked]
     c2 = run_until_contact(ahead)
     for name in ("time", "point_world", "velocity", "normal"):
         assert np.array_equal(getattr(c, name), getattr(c2, name)), name

@@ -13,7 +13,10 @@
   a wall-clock budget (:meth:`park_some`): each exactly as the swap would build it (shape, pose, friction,
   restitution, margin, collision group and mask; created with its mass, so Bullet steps it once it has one),
   then made static (mass 0), asleep, and moved far above the scene (:meth:`_park_offset`), where nothing that
-  moves comes and where static bodies have no contacts with each other. A diced pane that the swap groups into
+  moves comes, each to a spot of its own (a row, hulls PARK_GAP apart): a parked body has no broadphase pair
+  but one with the ground's infinite plane. (Pairs among parked neighbours would cost every step while they
+  wait: pybullet's deterministic pair order sorts every pair in the world each step, 16 ms for 1,200 parked
+  shards side by side.) A diced pane that the swap groups into
   clusters gets no parked bodies (the clusters are built at the swap); its shards are still there ahead.
 - **The real contact.** :meth:`forecast_for` gives the forecast only when it equals the real contact to
   rounding (same pane, impactor and index; point, velocity, normal and patch radius within the tolerances);
@@ -21,7 +24,7 @@
   its velocity instead of building it (the bodies not parked yet are built there). Its broadphase proxy, with
   the filter a body built now has, lived through the wait: no proxy is rebuilt (changing a body's collision
   filter rebuilds its proxy, and removing the old one scans every pair in the world, which made such an
-  activation grow with the square of the shard count), and the pairs between neighbours were made while parked.
+  activation grow with the square of the shard count); moving it back makes its pairs with its neighbours.
   The body was built at its place, so Bullet's interpolation transform (part of a moving body's bounds) is
   there too. Otherwise the forecast is voided: its bodies are removed, a few at a time, like they were built.
 
@@ -50,10 +53,10 @@ from .swap import ShardLayout, shard_layout
 
 #: m: how far above the scene a parked body waits, at the least (world/parked.py, Parked._park_offset)
 PARK_HEIGHT = 1.0e4
-#: m: between the parked sets of two forecasts
+#: m: between the rows of parked bodies of two forecasts
 PARK_SPACING = 100.0
-#: parked bodies woken for one collision detection pass that warms their pairs (about 2 ms for 32 shards)
-WARM_BATCH = 32
+#: m: the gap between two parked bodies' hulls (far more than Bullet's bounds margins)
+PARK_GAP = 1.0
 
 
 @dataclasses.dataclass(eq=False)
@@ -72,9 +75,9 @@ class Forecast:
     bodies: list = dataclasses.field(default_factory=list)   # parked body per shard (None: not built, or taken)
     hulls: list = dataclasses.field(default_factory=list)    # their collision hull vertices (body frame, m)
     built: int = 0                # bodies built so far (the next shard to park)
-    warmed: int = 0               # bodies whose pairs were warmed (Parked._warm_some), in build order
+    row: float = 0.0              # m: how far along its row the next parked body goes
     layout: ShardLayout | None = None   # what the swap reads of the shards, made ahead
-    away: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))   # m: parked bodies' offset
+    away: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))   # m, world: its row's start
     void: str = ""                # why the forecast no longer holds ('' while it does)
     # the node's bookkeeping: the request, its futures, when to repeat it and when the answer came (time.monotonic
     # s), whether the answer was taken up
@@ -94,11 +97,6 @@ class Forecast:
     def complete(self) -> bool:
         """Every shard's body is parked (or the shards need none: clusters, a failed or holding answer)."""
         return self.shards is not None and self.built >= len(self.bodies)
-
-    @property
-    def warm(self) -> bool:
-        """Every parked body built and its pairs warmed (or nothing to park)."""
-        return self.complete and self.warmed >= len(self.bodies)
 
     def take(self, i: int) -> tuple[int | None, np.ndarray | None]:
         """Shard ``i``'s parked body and hull, once (None, None: build it now)."""
@@ -242,7 +240,7 @@ class Parked:
     def discard(self, f: Forecast) -> None:
         """Its parked bodies go (removed a few at a time by :meth:`park_some`); nothing more is built for it."""
         self._removing += [b for b in f.bodies if b is not None]
-        f.bodies, f.hulls, f.built, f.warmed = [], [], 0, 0
+        f.bodies, f.hulls, f.built = [], [], 0
         f.void = f.void or "discarded"
 
     # -- parking ------------------------------------------------------------------------------------
@@ -263,21 +261,18 @@ class Parked:
 
     def parking(self) -> bool:
         """Whether bodies are still to be parked or removed."""
-        return bool(self._removing) or any(f.shards is not None and not f.warm for f in self.forecasts)
+        return bool(self._removing) or any(f.shards is not None and not f.complete for f in self.forecasts)
 
     def park_some(self, deadline: float) -> int:
-        """Remove voided bodies, then park bodies for the forecasts and warm their pairs, until ``deadline``
-        (time.monotonic s); the number of bodies removed, built or warmed."""
+        """Remove voided bodies, then park bodies for the forecasts, until ``deadline`` (time.monotonic s);
+        the number of bodies removed or built."""
         p, c = pybullet, self.client
         done = 0
         while self._removing and time.monotonic() < deadline:
             p.removeBody(self._removing.pop(), physicsClientId=c)
             done += 1
         for f in self.forecasts:
-            if f.shards is None or f.warm:
-                continue
-            if f.complete:              # built: its pairs are warmed next
-                done += self._warm_some(f, deadline)
+            if f.shards is None or f.complete:
                 continue
             pane = self._pane(f.contact.pane)
             dynamics = self._shard_dynamics(self._material(pane.spec))
@@ -286,46 +281,27 @@ class Parked:
                 i = f.built
                 shape, hull = self._shard_shape(pane, f.shards, i, axes[i])
                 # built where the swap wants it (Bullet's interpolation transform stays there), then made static,
-                # asleep, and moved out of the scene: it keeps the collision group and mask of a shard built now
+                # asleep, and moved out of the scene to a spot of its own in its forecast's row, apart from every
+                # other body but the ground's plane: it keeps the collision group and mask of a shard built now
                 body = p.createMultiBody(float(f.shards.mass[i]), shape, basePosition=positions[i].tolist(),
                                          baseOrientation=orientations[i], useMaximalCoordinates=True,
                                          physicsClientId=c)
                 p.changeDynamics(body, -1, mass=0.0, activationState=p.ACTIVATION_STATE_SLEEP, **dynamics,
                                  physicsClientId=c)
-                p.resetBasePositionAndOrientation(body, (positions[i] + f.away).tolist(), orientations[i],
-                                                  physicsClientId=c)
+                reach = float(np.linalg.norm(hull, axis=1).max(initial=0.0))
+                spot = f.away + [f.row + reach, 0.0, 0.0]
+                f.row += 2 * reach + PARK_GAP
+                p.resetBasePositionAndOrientation(body, spot.tolist(), orientations[i], physicsClientId=c)
                 f.bodies[i], f.hulls[i] = body, hull
                 f.built += 1
                 done += 1
-            if f.complete:
-                done += self._warm_some(f, deadline)
         return done
 
-    def _warm_some(self, f: Forecast, deadline: float) -> int:
-        """Bullet's collision algorithms and contact manifolds of the parked bodies' pairs, made ahead, WARM_BATCH
-        bodies a time until ``deadline`` (time.monotonic s): each batch woken, one collision detection pass of the
-        world (no dynamics: nothing moves, no velocity changes), asleep again; the number of bodies warmed.
-
-        Two static bodies asleep have no narrowphase, so these pairs keep what the pass made, and the swap moves
-        the bodies together: the first step after it finds the pairs' algorithms built and their contact points
-        in place instead of making them for every pair in that one step."""
-        p, c = pybullet, self.client
-        start = f.warmed
-        while f.warmed < len(f.bodies) and time.monotonic() < deadline:
-            batch = [b for b in f.bodies[f.warmed:f.warmed + WARM_BATCH] if b is not None]
-            for body in batch:
-                p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_WAKE_UP, physicsClientId=c)
-            p.performCollisionDetection(physicsClientId=c)
-            for body in batch:
-                p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_SLEEP, physicsClientId=c)
-            f.warmed = min(len(f.bodies), f.warmed + WARM_BATCH)
-        return f.warmed - start
-
     def _park_offset(self) -> np.ndarray:
-        """m, world: where parked bodies wait, relative to their place in the scene: PARK_HEIGHT above the scene's
-        highest pane or impactor, plus how far anything could rise within the scene's duration T at the fastest
-        speed the scene gives (T (v + |g| T): no body in the scene comes near); each forecast's set PARK_SPACING
-        from the others. Above, not below: far below the ground its infinite plane would touch them."""
+        """m, world: the start of a row of parked bodies along x, PARK_HEIGHT above the scene's highest pane or
+        impactor plus how far anything could rise within the scene's duration T at the fastest speed the scene
+        gives (T (v + |g| T): no body in the scene comes near); each forecast's row PARK_SPACING from the others.
+        Above, not below: far below the ground its infinite plane would touch them."""
         self._park_count += 1
         w = self.scene.world
         duration, g = float(w.duration), float(np.linalg.norm(w.gravity))
@@ -337,7 +313,7 @@ class Parked:
             speeds += [float(np.linalg.norm(b[1] - a[1]) / (b[0] - a[0])) for a, b in zip(spec.keyframes,
                                                                                            spec.keyframes[1:])]
         rise = max(tops) + PARK_HEIGHT + duration * (max(speeds) + g * duration)
-        return np.array([PARK_SPACING * self._park_count, 0.0, rise])
+        return np.array([0.0, PARK_SPACING * self._park_count, rise])
 
     def _unpark(self, body: int, mass: float, moments: np.ndarray, position: np.ndarray, orientation) -> None:
         """A parked body becomes what the swap builds: its mass and inertia, awake, at its place in the scene.
