@@ -11,14 +11,22 @@
   something), a pane no longer intact, or a forecast step passed without the contact voids the forecast.
 - **Parking.** Once the fracture node's shards are in, their bodies are built ahead, a few at a time within
   a wall-clock budget (:meth:`park_some`): each exactly as the swap would build it (shape, pose, friction,
-  restitution, margin; created with its mass, so Bullet steps it once it has one), then made static (mass 0),
-  without collision pairs (group and mask 0) and asleep. A diced pane that the swap groups into clusters gets
-  no parked bodies (the clusters are built at the swap); its shards are still there ahead.
+  restitution, margin, collision group and mask; created with its mass, so Bullet steps it once it has one),
+  then made static (mass 0), asleep, and moved far above the scene (:meth:`_park_offset`), where nothing that
+  moves comes, each to a spot of its own (a row, hulls PARK_GAP apart): a parked body has no broadphase pair
+  but one with the ground's infinite plane. (Pairs among parked neighbours would cost every step while they
+  wait: pybullet's deterministic pair order sorts every pair in the world each step, 16 ms for 1,200 parked
+  shards side by side.) A diced pane that the swap groups into clusters gets no parked bodies (the clusters
+  are built at the swap); its shards are still there ahead.
 - **The real contact.** :meth:`forecast_for` gives the forecast only when it equals the real contact to
   rounding (same pane, impactor and index; point, velocity, normal and patch radius within the tolerances);
-  :meth:`Swap.swap` then gives each parked body its mass, inertia, collision group and velocity instead of
-  building it (the bodies not parked yet are built there). Otherwise the forecast is voided: its bodies are
-  removed, a few at a time, like they were built.
+  :meth:`Swap.swap` then gives each parked body its mass and inertia, moves it back to its place and gives it
+  its velocity instead of building it (the bodies not parked yet are built there). Its broadphase proxy, with
+  the filter a body built now has, lived through the wait: no proxy is rebuilt (changing a body's collision
+  filter rebuilds its proxy, and removing the old one scans every pair in the world, which made such an
+  activation grow with the square of the shard count); moving it back makes its pairs with its neighbours.
+  The body was built at its place, so Bullet's interpolation transform (part of a moving body's bounds) is
+  there too. Otherwise the forecast is voided: its bodies are removed, a few at a time, like they were built.
 
 Momentum and energy at the swap are the normal path's exactly: each parked body gets the mass, inertia, pose and
 velocity a body built there would get, and moves as one does (the tests compare). The motion after the swap is
@@ -43,8 +51,12 @@ from ..scene import ImpactorSpec
 from .records import Contact, ShardSet
 from .swap import ShardLayout, shard_layout
 
-#: Bullet's default collision group, that of every moving shard (world/rest.py's MOVING_GROUP)
-MOVING_GROUP = 1
+#: m: how far above the scene a parked body waits, at the least (world/parked.py, Parked._park_offset)
+PARK_HEIGHT = 1.0e4
+#: m: between the rows of parked bodies of two forecasts
+PARK_SPACING = 100.0
+#: m: the gap between two parked bodies' hulls (far more than Bullet's bounds margins)
+PARK_GAP = 1.0
 
 
 @dataclasses.dataclass(eq=False)
@@ -63,7 +75,9 @@ class Forecast:
     bodies: list = dataclasses.field(default_factory=list)   # parked body per shard (None: not built, or taken)
     hulls: list = dataclasses.field(default_factory=list)    # their collision hull vertices (body frame, m)
     built: int = 0                # bodies built so far (the next shard to park)
+    row: float = 0.0              # m: how far along its row the next parked body goes
     layout: ShardLayout | None = None   # what the swap reads of the shards, made ahead
+    away: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))   # m, world: its row's start
     void: str = ""                # why the forecast no longer holds ('' while it does)
     # the node's bookkeeping: the request, its futures, when to repeat it and when the answer came (time.monotonic
     # s), whether the answer was taken up
@@ -101,6 +115,7 @@ class Parked:
         """At every build: the world's bodies are gone, so are the parked ones."""
         self.forecasts: list[Forecast] = []       # live forecasts, at most one per impactor
         self._removing: list[int] = []            # bodies of voided forecasts, still to remove
+        self._park_count = 0                      # forecasts parked since the build (their sets' places)
         self._shadow_bodies: dict[int, int] = {}  # id(impactor spec) -> its body in the shadow world
         if self._shadow_client is not None:
             pybullet.resetSimulation(physicsClientId=self._shadow_client)
@@ -240,6 +255,7 @@ class Parked:
             f.bodies, f.hulls, f.built = [], [], 0
             return False
         f.layout = shard_layout(pane, shards)
+        f.away = self._park_offset()
         f.bodies, f.hulls, f.built = [None] * n, [None] * n, 0
         return True
 
@@ -264,22 +280,51 @@ class Parked:
             while f.built < len(f.bodies) and time.monotonic() < deadline:
                 i = f.built
                 shape, hull = self._shard_shape(pane, f.shards, i, axes[i])
+                # built where the swap wants it (Bullet's interpolation transform stays there), then made static,
+                # asleep, and moved out of the scene to a spot of its own in its forecast's row, apart from every
+                # other body but the ground's plane: it keeps the collision group and mask of a shard built now
                 body = p.createMultiBody(float(f.shards.mass[i]), shape, basePosition=positions[i].tolist(),
                                          baseOrientation=orientations[i], useMaximalCoordinates=True,
                                          physicsClientId=c)
-                p.changeDynamics(body, -1, mass=0.0, **dynamics, physicsClientId=c)
-                p.setCollisionFilterGroupMask(body, -1, 0, 0, physicsClientId=c)
-                p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_SLEEP, physicsClientId=c)
+                p.changeDynamics(body, -1, mass=0.0, activationState=p.ACTIVATION_STATE_SLEEP, **dynamics,
+                                 physicsClientId=c)
+                reach = float(np.linalg.norm(hull, axis=1).max(initial=0.0))
+                spot = f.away + [f.row + reach, 0.0, 0.0]
+                f.row += 2 * reach + PARK_GAP
+                p.resetBasePositionAndOrientation(body, spot.tolist(), orientations[i], physicsClientId=c)
                 f.bodies[i], f.hulls[i] = body, hull
                 f.built += 1
                 done += 1
         return done
 
-    def _unpark(self, body: int, mass: float, moments: np.ndarray) -> None:
-        """A parked body becomes what the swap builds: its mass and inertia, awake, colliding with everything."""
+    def _park_offset(self) -> np.ndarray:
+        """m, world: the start of a row of parked bodies along x, PARK_HEIGHT above the scene's highest pane or
+        impactor plus how far anything could rise within the scene's duration T at the fastest speed the scene
+        gives (T (v + |g| T): no body in the scene comes near); each forecast's row PARK_SPACING from the others.
+        Above, not below: far below the ground its infinite plane would touch them."""
+        self._park_count += 1
+        w = self.scene.world
+        duration, g = float(w.duration), float(np.linalg.norm(w.gravity))
+        tops, speeds = [p.spec.pose.position[2] for p in self.panes], [0.0]
+        for spec in self.scene.impactors:
+            keys = [k[1] for k in spec.keyframes] or [spec.pose.position]
+            tops += [float(k[2]) for k in keys]
+            speeds.append(float(np.linalg.norm(spec.velocity)))
+            speeds += [float(np.linalg.norm(b[1] - a[1]) / (b[0] - a[0])) for a, b in zip(spec.keyframes,
+                                                                                           spec.keyframes[1:])]
+        rise = max(tops) + PARK_HEIGHT + duration * (max(speeds) + g * duration)
+        return np.array([0.0, PARK_SPACING * self._park_count, rise])
+
+    def _unpark(self, body: int, mass: float, moments: np.ndarray, position: np.ndarray, orientation) -> None:
+        """A parked body becomes what the swap builds: its mass and inertia, awake, at its place in the scene.
+
+        Its broadphase proxy and filter were there all along (no proxy rebuilt: Bullet's filter change removes a
+        proxy's pairs by a scan of every pair in the world); moving it back only updates its bounds. The move
+        zeroes its velocity: the swap sets that after."""
+        c = self.client
         pybullet.changeDynamics(body, -1, mass=mass, localInertiaDiagonal=moments.tolist(),
-                                activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING, physicsClientId=self.client)
-        pybullet.setCollisionFilterGroupMask(body, -1, MOVING_GROUP, -1, physicsClientId=self.client)
+                                activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING, physicsClientId=c)
+        pybullet.resetBasePositionAndOrientation(body, position.tolist(), orientation, physicsClientId=c)
 
     def _close_shadow(self) -> None:
         if self._shadow_client is not None and pybullet.isConnected(self._shadow_client):
