@@ -61,7 +61,7 @@ class World(Impactors, Swap, Parked, Clusters, Rest, Frame, Bonds, Floor, Readou
         self._checks = 0
         self._contact_step = -1          # the step whose contact points _contacts() holds
         self.contacts_made = 0
-        self._airborne = 0.0             # share of the awake shards in flight (world/rest.py)
+        self._airborne = 0.0             # share of the panes' shards in flight (world/rest.py)
         self.static_bodies = []
         if w.ground:
             plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=c)
@@ -180,13 +180,6 @@ class World(Impactors, Swap, Parked, Clusters, Rest, Frame, Bonds, Floor, Readou
 
 
     # -- outcomes of a contact ----------------------------------------------------------------------
-    def swap(self, contact: Contact, shards, parked=None):
-        """:meth:`Swap.swap`; the new shards count as in flight until the next sleep check reads them (they lie
-        a millimetre apart, and fall together)."""
-        report = super().swap(contact, shards, parked)
-        self._airborne = 1.0
-        return report
-
     def breaks(self, contact: Contact) -> bool:
         """Whether the contact is hard enough to break the pane (normal speed >= breaking_speed)."""
         return abs(float(np.dot(contact.velocity, contact.normal))) >= self.breaking_speed

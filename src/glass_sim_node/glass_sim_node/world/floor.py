@@ -33,10 +33,10 @@ GROUND_FRICTION = 0.8
 class Floor:
     """World mixin: no shard ends a step more than FLOOR_MARGIN inside the ground (module doc)."""
 
-    def _packed_hulls(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-        """(vertices (k, 3) body frame m, their body index (k,), start of each body's vertices (n,), the friction
-        coefficient of its bodies) of a shard set, cached per hull list (a clustered pane's change as clusters
-        split)."""
+    def _packed_hulls(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+        """(vertices (k, 3) body frame m, their body index (k,), start of each body's vertices (n,), each body's
+        reach (n,) m: its farthest vertex from its centre of mass, the friction coefficient of its bodies) of a
+        shard set, cached per hull list (a clustered pane's change as clusters split)."""
         cache = self.__dict__.setdefault("_floor_cache", {})
         key = id(s)
         hit = cache.get(key)
@@ -47,8 +47,9 @@ class Floor:
         starts = np.r_[0, np.cumsum(counts)[:-1]].astype(int)
         owner = np.repeat(np.arange(len(counts)), counts)
         friction = pybullet.getDynamicsInfo(s.bodies[0], -1, physicsClientId=self.client)[1] if s.bodies else 0.0
-        cache[key] = (s.hulls, len(s.hulls), vertices, owner, starts, friction)
-        return vertices, owner, starts, friction
+        reach = np.maximum.reduceat(np.linalg.norm(vertices, axis=1), starts) if len(vertices) else np.zeros(0)
+        cache[key] = (s.hulls, len(s.hulls), vertices, owner, starts, reach, friction)
+        return vertices, owner, starts, reach, friction
 
     def lowest_shard_point(self) -> float:
         """m: the lowest vertex of any shard's collision hull (world z), resting shards included."""
@@ -56,7 +57,7 @@ class Floor:
         for s in self.shard_sets:
             if not s.bodies or len(s.hulls) != len(s.bodies):
                 continue
-            vertices, owner, starts, _ = self._packed_hulls(s)
+            vertices, owner, starts, _, _ = self._packed_hulls(s)
             pos, quat = self.body_poses(s.bodies)
             third = quaternion_matrix(quat).reshape(-1, 3, 3)[:, 2, :]      # world z of body-frame vectors
             low = min(low, float((np.einsum("kj,kj->k", vertices, third[owner]) + pos[owner, 2]).min()))
@@ -75,16 +76,21 @@ class Floor:
         for s in self.shard_sets:
             if not s.bodies or len(s.hulls) != len(s.bodies):
                 continue
-            vertices, owner, starts, friction = self._packed_hulls(s)
+            vertices, owner, starts, reach, friction = self._packed_hulls(s)
             awake = np.array([b not in resting and b not in releasing for b in s.bodies], bool)
             if not awake.any():
                 continue
             index = np.nonzero(awake)[0]
             states = [get(s.bodies[i], physicsClientId=c) for i in index.tolist()]
-            third = np.zeros((len(s.bodies), 3))
             height = np.full(len(s.bodies), np.inf)         # resting shards are not read: never lifted
-            third[index] = quaternion_matrix(np.array([st[1] for st in states])).reshape(-1, 3, 3)[:, 2, :]
             height[index] = [st[0][2] for st in states]
+            near = height - reach < ground - FLOOR_MARGIN   # no corner lies farther below the centre than its reach
+            if not near.any():
+                continue
+            pick = np.nonzero(near[index])[0]               # positions in ``index`` and ``states``
+            index, states = index[pick], [states[j] for j in pick.tolist()]
+            third = np.zeros((len(s.bodies), 3))
+            third[index] = quaternion_matrix(np.array([st[1] for st in states])).reshape(-1, 3, 3)[:, 2, :]
             z = np.einsum("kj,kj->k", vertices, third[owner])
             low = (np.minimum.reduceat(z, starts) + height - ground)[index]
             deep = np.nonzero(low < -FLOOR_MARGIN)[0]

@@ -25,10 +25,10 @@ SLEEP_DEPTH = 2 * SHARD_MARGIN
 #: static, no longer updated) in the world's list; while many shards move, one query for all is cheaper (each
 #: per-body query scans every contact manifold in the world)
 FEW_BODIES = 48
-#: m/s, share: while more than AIRBORNE_SHARE of the awake shards' mass moves faster than AIRBORNE_SPEED, the world
-#: steps at the tight contact breaking threshold (world/clusters.py). By mass, not by count: once the pane has
-#: landed, chips of a gram spinning at 1,000 rad/s skitter and bounce off the floor for a second more (the ground
-#: holds them at its surface, world/floor.py) while the shards that pair and stack lie on it.
+#: m/s, share: while more than AIRBORNE_SHARE of the panes' shards move faster than AIRBORNE_SPEED, the world
+#: steps at the tight contact breaking threshold (world/clusters.py). Of all their shards, resting ones included:
+#: once the pane has landed, chips of a gram spinning at 1,000 rad/s skitter and bounce off the floor for a second
+#: more (the ground holds them at its surface, world/floor.py), the most of the few still awake.
 AIRBORNE_SPEED, AIRBORNE_SHARE = 0.5, 0.5
 
 
@@ -104,7 +104,7 @@ class Rest:
         # deepest contact of each body (m, negative inside; 0 without contacts)
         depth = np.zeros(int(max(a.max(initial=0), b.max(initial=0))) + 1)
         np.minimum.at(depth, np.r_[a, b], np.r_[distance, distance])
-        fast = moving = 0.0                # kg: awake shards' mass, and of those in flight
+        fast = moving = 0                  # shards in flight, and all of them
         for s in self.shard_sets:
             if not s.bodies:
                 continue
@@ -117,9 +117,8 @@ class Rest:
             s.last_position, s.last_orientation = pos, quat
             slow = (lin < SLEEP_LINEAR) & (ang < SLEEP_ANGULAR)
             awake_now = np.array([b not in resting for b in s.bodies], bool)
-            mass = np.asarray(s.masses, float)
-            fast += float(mass @ (awake_now & (lin > AIRBORNE_SPEED)))
-            moving += float(mass @ awake_now)
+            fast += int(np.count_nonzero(awake_now & (lin > AIRBORNE_SPEED)))
+            moving += len(s.bodies)
             s.calm = np.where(slow, s.calm + span, 0.0)
             for i in np.nonzero(s.calm >= SLEEP_AFTER)[0]:
                 body = s.bodies[i]
