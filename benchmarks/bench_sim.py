@@ -241,15 +241,15 @@ LATENCY_MODES = (("real time, forecast", True, True), ("real time, forecast off"
                  ("lockstep, forecast", False, True), ("lockstep, forecast off", False, False))
 
 
-def latencies(patterns, domain: int, tmp: pathlib.Path, lead: float, passes: int):
+def latencies(patterns, domain: int, tmp: pathlib.Path, lead: float, passes: int, modes=LATENCY_MODES):
     """Contact -> shards moving in the world with both nodes as processes, at the issue's shard counts: every
     pattern in every mode of LATENCY_MODES, the modes in ABBA order (A B C D, then D C B A, ...) over ``passes``
     passes; per pattern and mode the median latency and the median of each stage (s), and the shard count."""
     out = {}
     for radials, concentrics in patterns:
-        runs = {label: [] for label, _, _ in LATENCY_MODES}
+        runs = {label: [] for label, _, _ in modes}
         for k in range(passes):
-            for label, real_time, forecast in (LATENCY_MODES if k % 2 == 0 else LATENCY_MODES[::-1]):
+            for label, real_time, forecast in (modes if k % 2 == 0 else modes[::-1]):
                 _, seconds, shards, stages, fracture, parked = delivered(
                     radials, concentrics, domain, tmp, seconds=0.0, forecast=forecast, lead=lead, real_time=real_time)
                 runs[label].append((seconds, shards, stages, fracture, parked))
@@ -266,9 +266,9 @@ def latencies(patterns, domain: int, tmp: pathlib.Path, lead: float, passes: int
     return out
 
 
-def latency_lines(results, passes: int, lead: float) -> list[str]:
+def latency_lines(results, passes: int, lead: float, modes=LATENCY_MODES) -> list[str]:
     """The latency table and its per-stage lines."""
-    labels = [label for label, _, _ in LATENCY_MODES]
+    labels = [label for label, _, _ in modes]
     lines = ["", "Contact -> shards moving in the world, both nodes as processes (ms, medians of "
              f"{passes} runs per mode taken in ABBA order; the ball thrown level from {lead:g} s of flight, so "
              "the forecast's answer is in before the contact):", "",
@@ -398,6 +398,9 @@ def main() -> int:
     parser.add_argument("--latency-passes", type=int, default=2, metavar="N",
                         help="passes over the latency modes, alternately forwards and backwards (default 2; 0 = skip)")
     parser.add_argument("--latency-only", action="store_true", help="only the latency runs")
+    parser.add_argument("--latency-modes", default="all", choices=("all", "forecast", "plain"),
+                        help="latency modes: all four, only those with the forecast, or only the plain path "
+                             "(forecast off: a contact nobody forecast), in real time and in lockstep")
     parser.add_argument("--laminated", choices=("on", "off", "only"), default="on",
                         help="the laminated tempered pane's case (default: on, after the others)")
     args = parser.parse_args()
@@ -409,6 +412,8 @@ def main() -> int:
         return 0
     patterns = [tuple(int(n) for n in item.split("x")) for item in args.patterns.split(",")]
     targets = {pattern: (count, rtf) for count, (pattern, rtf) in ISSUE_WINDOWS.items()}
+    modes = tuple(m for m in LATENCY_MODES if args.latency_modes == "all"
+                  or m[2] == (args.latency_modes == "forecast"))
     latency_patterns = [tuple(int(n) for n in item.split("x")) for item in args.latency_patterns.split(",") if item]
     if args.laminated == "only":
         patterns, args.tempered, args.latency_passes = [], 0.0, 0
@@ -453,7 +458,7 @@ def main() -> int:
             rows.append((radials, concentrics, shards, bare, tick, dt, rate, latency, swap_s, rest, stages,
                          runs[False][1], runs[False][2]))
         if args.latency_passes > 0:
-            timed = latencies(latency_patterns, domain, pathlib.Path(tmp), args.lead, args.latency_passes)
+            timed = latencies(latency_patterns, domain, pathlib.Path(tmp), args.lead, args.latency_passes, modes)
     lines = [] if not rows else [
              f"Machine: {machine()}. Physics 240 Hz; the first 2 s (the issue's windows and 20 x 10) / 1 s / 0.4 s "
              "after the break; "
@@ -474,7 +479,7 @@ def main() -> int:
                   + "; ".join(f"{row[2]} shards: " + ", ".join(f"{k} {1000 * v:.0f}" for k, v in row[column].items())
                               for row in rows)]
     if args.latency_passes > 0:
-        lines += latency_lines(timed, args.latency_passes, args.lead)
+        lines += latency_lines(timed, args.latency_passes, args.lead, modes)
     if args.tempered > 0:
         n, fracture_s, swap_s, dt, ticks, windows = tempered(args.tempered)
         print(f"[bench] tempered 1 m^2, N50 = 40: {n} fragments, fracture {1000 * fracture_s:.0f} ms, swap "

@@ -72,6 +72,11 @@ class Dispatcher:
         self.pool.submit(job_id, (contact, dict(overrides), laws), budget)
         return job_id
 
+    def wait_ready(self, timeout: float) -> bool:
+        """Wait up to ``timeout`` s for the current pool's workers to be up and warm (a Dask pool: at once)."""
+        wait = getattr(self.pool, "wait_ready", None)
+        return True if wait is None else wait(timeout)
+
     def in_flight(self) -> int:
         return len(self._context)
 

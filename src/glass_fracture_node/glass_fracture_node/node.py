@@ -59,6 +59,8 @@ FORECAST_CACHE = 8
 #: Accepted time_budget (s); 0 = no limit.
 TIME_BUDGET_RANGE = (0.0, 3600.0)
 MAX_WORKERS = 64
+#: s the node waits at start for its local workers to be up and warm before it subscribes to ``contacts``
+POOL_READY_TIMEOUT = 30.0
 
 
 def descriptor(name: str) -> ParameterDescriptor:
@@ -111,7 +113,13 @@ class FractureNode(Node):
         self._results_ready = self.create_guard_condition(self._on_results)
         self.dispatcher = Dispatcher(self.get_parameter("workers").value, self.scheduler,
                                      self._results_ready.trigger, log=self.get_logger().info)
-        self.dispatcher.pool                   # start the workers now, not at the first contact
+        # Start the workers now, not at the first contact, and hear contacts only once they are up and warm:
+        # a contact sent before is held by DDS discovery, not by a cold pool (whose first fracture would pay
+        # the fork server's import and the core's first calls, some 1 s on a loaded 2-core machine).
+        started = time.perf_counter()
+        if not self.dispatcher.wait_ready(POOL_READY_TIMEOUT):
+            self.get_logger().warning(f"workers not up after {POOL_READY_TIMEOUT:g} s; listening anyway")
+        self.pool_ready_seconds = time.perf_counter() - started
         self.create_subscription(ContactEvent, "contacts", self._on_contact, CONTACTS_QOS)
         self._service = DeferredService(self, Fracture, "fracture", self._on_fracture)
         # A contact repeated on the topic (a simulation re-sending after a late discovery) is answered
@@ -122,7 +130,8 @@ class FractureNode(Node):
         # service requests without overrides: key -> [[contact, answer or None, publish on `shards` when ready,
         # the replies waiting for it]]
         self._ahead: collections.OrderedDict = collections.OrderedDict()
-        self.get_logger().info(f"ready: {len(self.materials)} materials, {len(PARAMETERS)} overridable parameters")
+        self.get_logger().info(f"ready: {len(self.materials)} materials, {len(PARAMETERS)} overridable parameters; "
+                               f"workers up in {self.pool_ready_seconds:.2f} s")
 
     # -- parameters -------------------------------------------------------------------
     def _declare_scale_parameters(self) -> None:

@@ -7,7 +7,9 @@ node builds the message. ``on_done(job_id, outcome)`` is called on a dispatcher 
 Dask client's thread: it must only hand the outcome over to the executor thread (a queue + guard condition).
 
 * :class:`LocalPool`: ``workers`` processes from the ``forkserver`` context (an rclpy process is never
-  forked: the fork server is a clean process that imported the core once). One dispatcher thread per
+  forked: the fork server is a clean process that imported the core once and ran :func:`warm_up`, so every
+  worker, a replacement too, starts warm: a cold process spends some 200 ms of its first fracture importing
+  the rest of the core and on first calls). :meth:`LocalPool.wait_ready` waits until every worker is up. One dispatcher thread per
   worker sends one job at a time over a pipe, so the pool knows which process runs which job: a job past
   its deadline is cancelled by killing that process (it is replaced at once), and a worker that dies
   (killed, out of memory) is replaced and its lost job submitted again, up to :data:`RETRIES` times.
@@ -64,6 +66,33 @@ def compute(contact, overrides, laws=None) -> Outcome:
                        seconds=time.perf_counter() - start, pid=os.getpid())
     result.shards.faces = None      # shapely geometry stays here: the node needs only the arrays
     return Outcome(True, result=result, seconds=time.perf_counter() - start, pid=os.getpid())
+
+
+def warm_up() -> float:
+    """One small fracture of each flat kind (radial, tempered), so the lazily imported modules and first-call
+    paths of the core are loaded before a real contact comes; the wall time (s), or -1 when it failed (then the
+    first contact pays the cold start, nothing else changes)."""
+    start = time.perf_counter()
+    try:
+        import numpy as np
+        from glass_fracture_api.materials import load_materials
+        from .core import curved  # noqa: F401 (imported by run() on first use)
+        from .core.model import Contact, Pane
+        from .core.validity import load_laws
+        library, laws = load_materials(), load_laws(None)
+        outline = np.array([[-0.15, -0.15], [0.15, -0.15], [0.15, 0.15], [-0.15, 0.15]])
+        for material, overrides in (("annealed_soda_lime", {"radials": 6.0, "concentrics": 3.0}),
+                                    ("fully_tempered", {"n50": 2.0})):
+            if material not in library:
+                continue
+            pane = Pane(outline, [], 0.006, library[material], True, "warm-up")
+            contact = Contact(pane=pane, point=np.array([0.01, 0.02]), velocity=np.array([0.0, 0.0, -30.0]),
+                              impactor_mass=0.145, impactor_radius=0.0366, seed=1, contact_id=0,
+                              impactor_id="warm-up")
+            compute(contact, overrides, laws)
+    except Exception:
+        return -1.0
+    return time.perf_counter() - start
 
 
 def check_scheduler(address: str) -> str:
@@ -165,12 +194,13 @@ class LocalPool:
         self._function = function
         self._log = log or (lambda _msg: None)
         self._ctx = multiprocessing.get_context("forkserver")
-        self._ctx.set_forkserver_preload([__name__])
+        self._ctx.set_forkserver_preload([__name__, f"{__package__}.warm"])
         self._queue: collections.deque[Job] = collections.deque()
         self._cv = threading.Condition()
         self._closed = False
         self._workers: list[_Worker | None] = [None] * self.size
         self._running: dict[int, Job] = {}
+        self._started = threading.Semaphore(0)          # one release per slot whose first worker start ended
         self._threads = [threading.Thread(target=self._serve, args=(i,), daemon=True, name=f"fracture-dispatch-{i}")
                          for i in range(self.size)]
         for t in self._threads:
@@ -181,6 +211,17 @@ class LocalPool:
         with self._cv:
             self._queue.append(Job(job_id, args, budget))
             self._cv.notify()
+
+    def wait_ready(self, timeout: float) -> bool:
+        """Wait up to ``timeout`` s until every slot has tried to start its worker (the fork server's import
+        and warm-up included); True when all did in time."""
+        deadline = time.monotonic() + timeout
+        for _ in range(self.size):
+            if not self._started.acquire(timeout=max(0.0, deadline - time.monotonic())):
+                return False
+        for _ in range(self.size):                      # later callers see the pool ready too
+            self._started.release()
+        return True
 
     def pids(self) -> list[int]:
         """The process ids of the live workers (a killed one is replaced by a new pid)."""
@@ -211,6 +252,7 @@ class LocalPool:
             self._workers[slot] = _Worker(self._ctx)
         except Exception as exc:                        # e.g. the node stopping while we start
             self._log(f"worker {slot} did not start: {exc}")
+        self._started.release()
         while True:
             with self._cv:
                 while not self._queue and not self._closed:
