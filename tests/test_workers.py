@@ -21,7 +21,7 @@ from glass_fracture_node.contacts import contact_msg
 from glass_fracture_node.core import run
 from glass_fracture_node.node import SHARDS_QOS, FractureNode
 from glass_fracture_node.dask_pool import DaskPool
-from glass_fracture_node.workers import LocalPool, check_scheduler
+from glass_fracture_node.workers import LocalPool, check_scheduler, warm_up
 from glass_fracture_node.core.errors import FractureError
 
 from conftest import fresh_domain, make_contact, wait_for
@@ -86,6 +86,26 @@ def test_pool_cancels_work_past_its_budget_and_replaces_the_worker(materials):
     assert "time_budget = 0.5 s" in outcome[1].reason and "ran" in outcome[1].reason
     assert outcome[2].ok, outcome[2].reason                     # the replacement worker computes the next one
     assert before != after and outcome[2].pid == after[0]
+
+
+def test_warm_up_fractures_every_flat_kind_it_tries():
+    """The fork server's warm-up (glass_fracture_node.warm) must really fracture, or workers start cold."""
+    assert warm_up() >= 0.0
+
+
+def test_pool_is_ready_when_every_worker_is_up(materials):
+    got = Collector()
+    pool = LocalPool(2, got)
+    try:
+        assert pool.wait_ready(60)
+        assert len(pool.pids()) == 2                 # up at once, not at the first job
+        assert pool.wait_ready(0.0)                  # and it stays ready for a later caller
+        pool.submit(0, (make_contact(materials), {}))
+        assert wait_for(lambda: got.count() == 1, 60)
+        outcome = got.answers[0][1]
+        assert outcome.ok and outcome.pid in pool.pids() and outcome.started > 0
+    finally:
+        pool.close()
 
 
 def test_scheduler_address_checked():

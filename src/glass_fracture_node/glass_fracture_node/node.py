@@ -226,7 +226,7 @@ class FractureNode(Node):
         if job is not None:
             core_contact, overrides, predicted = job
             outcome = compute(core_contact, overrides, self.laws)
-            got.append(self._result_msg(contact, outcome, predicted, time.perf_counter()))
+            got.append(self._result_msg(contact, outcome, predicted, time.monotonic()))
         return got[0]
 
     def _submit(self, contact: ContactEvent, names, values, node_overrides, answer) -> None:
@@ -238,7 +238,7 @@ class FractureNode(Node):
         if job is not None:
             core_contact, overrides, predicted = job
             self.dispatcher.submit(core_contact, overrides, self.laws, self.time_budget,
-                                   (contact, answer, predicted, time.perf_counter()))
+                                   (contact, answer, predicted, time.monotonic()))
 
     def _prepare(self, contact: ContactEvent, names, values, node_overrides, answer):
         """(core contact, overrides, predicted shards), or None when refused (then answered at once)."""
@@ -273,6 +273,18 @@ class FractureNode(Node):
         for (contact, answer, predicted, start), outcome in self.dispatcher.drain():
             answer(self._result_msg(contact, outcome, predicted, start))
 
+    @staticmethod
+    def _hops(outcome, start: float, drained: float) -> str:
+        """Where the time from submission went (ms): to the worker, the fracture, back on the executor thread."""
+        if not outcome.started:                        # computed in this process (:meth:`fracture`)
+            return f"{1000 * (time.monotonic() - start):.0f} ms from submission"
+        to_worker = outcome.started - start
+        back = drained - outcome.started - outcome.seconds
+        if not 0.0 <= to_worker <= drained - start:     # a worker on another machine (Dask): another clock
+            return f"{1000 * (drained - start):.0f} ms from submission"
+        return (f"{1000 * (drained - start):.0f} ms from submission: to the worker {1000 * to_worker:.0f}, "
+                f"back to the executor {1000 * back:.0f}, message {1000 * (time.monotonic() - drained):.0f}")
+
     def _result_msg(self, contact: ContactEvent, outcome, predicted: float, start: float) -> ShardArray:
         log = self.get_logger()
         if not outcome.ok:
@@ -286,6 +298,7 @@ class FractureNode(Node):
             log.warning(f"contact {contact.contact_id} not fractured: {outcome.reason}")
             return failure_msg(contact, outcome.reason)
         result = outcome.result
+        drained = time.monotonic()
         self.dispatcher.learn(outcome.seconds, predicted)
         try:
             msg = result_to_msg(contact, result)
@@ -303,7 +316,7 @@ class FractureNode(Node):
                  f"{p.count(CrackFamily.RADIAL)} radials, {p.count(CrackFamily.BRANCH)} branches, "
                  f"{p.rings} of {int(result.parameters['concentrics'])} concentric rings "
                  f"in {1000 * outcome.seconds:.0f} ms "
-                 f"(worker {outcome.pid}; {1000 * (time.perf_counter() - start):.0f} ms from submission)")
+                 f"(worker {outcome.pid}; {self._hops(outcome, start, drained)})")
         dropped = p.dropped_rings                     # the count above is short: say why
         if dropped:
             more = f"; and {len(dropped) - 5} more" if len(dropped) > 5 else ""

@@ -52,11 +52,12 @@ class Outcome:
     seconds: float = 0.0            # wall time in the worker (s)
     pid: int = 0
     cancelled: bool = False         # refused or stopped by the time budget
+    started: float = 0.0            # time.monotonic() the worker began (system-wide clock: the node compares it)
 
 
 def compute(contact, overrides, laws=None) -> Outcome:
     """The plain function a worker runs: ``run(contact, overrides, laws=laws)``; never raises for bad input."""
-    start = time.perf_counter()
+    start, began = time.perf_counter(), time.monotonic()
     try:
         result = run(contact, overrides, laws=laws)
     except FractureError as exc:
@@ -65,7 +66,7 @@ def compute(contact, overrides, laws=None) -> Outcome:
         return Outcome(False, f"internal error: {type(exc).__name__}: {exc}\n{traceback.format_exc()}",
                        seconds=time.perf_counter() - start, pid=os.getpid())
     result.shards.faces = None      # shapely geometry stays here: the node needs only the arrays
-    return Outcome(True, result=result, seconds=time.perf_counter() - start, pid=os.getpid())
+    return Outcome(True, result=result, seconds=time.perf_counter() - start, pid=os.getpid(), started=began)
 
 
 def warm_up() -> float:
@@ -89,7 +90,8 @@ def warm_up() -> float:
             contact = Contact(pane=pane, point=np.array([0.01, 0.02]), velocity=np.array([0.0, 0.0, -30.0]),
                               impactor_mass=0.145, impactor_radius=0.0366, seed=1, contact_id=0,
                               impactor_id="warm-up")
-            compute(contact, overrides, laws)
+            if not compute(contact, overrides, laws).ok:
+                return -1.0
     except Exception:
         return -1.0
     return time.perf_counter() - start

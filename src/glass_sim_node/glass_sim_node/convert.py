@@ -68,7 +68,11 @@ def contact_to_msg(contact: Contact, contact_id: int, seed: int) -> ContactEvent
 
 def shard_set_from_msg(msg: ShardArray) -> ShardSet:
     data = shards_from_msg(msg)
-    meshes = [(v.astype(np.float64), t.astype(np.int64), k) for v, t, k in data.meshes()]
+    # one conversion of the packed arrays, then a view per shard (a copy per shard cost ~50 ms at 3,000 shards)
+    vertices, triangles = data.vertices.astype(np.float64), data.triangles.astype(np.int64)
+    vb, tb = data.vertex_bounds.tolist(), data.triangle_bounds.tolist()
+    meshes = [(vertices[v0:v1], triangles[t0:t1], data.face_kinds[t0:t1])
+              for v0, v1, t0, t1 in zip(vb[:-1], vb[1:], tb[:-1], tb[1:])]
     release = getattr(msg, "release_time", [])      # tempered panes (the glass types); older senders have none
     shards = ShardSet(int(msg.contact_id), meshes, data.mass.copy(), data.centroid.copy(), data.inertia.copy(),
                       float(msg.parameters.force_falloff.value), pieces_from_msg(msg),

@@ -10,6 +10,7 @@ The world runs in its own thread; only that thread touches pybullet.
 
 from __future__ import annotations
 
+import gc
 import json
 import random
 import signal
@@ -35,6 +36,7 @@ from glass_fracture_api.params_check import UnknownParameterError, check_paramet
 
 from .convert import contact_to_msg, poses_to_msg, scene_to_msg, shard_markers, shard_set_from_msg, stamp
 from .description import describe
+from .gc_window import SwapWindow
 from .clusters import CLUSTER_MIN_SHARDS, CLUSTER_SIZE
 from .materials import world_materials
 from .parameters import RANGES, ranged, refusal
@@ -125,6 +127,7 @@ class SimNode(Prefracture, Node):
         self._energy_available = self._energy_max = self._energy_last = 0.0    # J, since the first swap
         self._apply_rates(self.get_parameter("pose_rate").value, self.get_parameter("marker_rate").value)
         self._wall_start = time.monotonic()
+        self._gc_window = SwapWindow()                  # no garbage collection from shards in to their first step
         self._init_prefracture()
         self._thread = threading.Thread(target=self._run, name="world", daemon=True)
         self.get_logger().info(f"scene '{self.scene.source}': {len(self.scene.panes)} panes, "
@@ -165,6 +168,7 @@ class SimNode(Prefracture, Node):
         self._wake.set()
         if self._thread.is_alive():
             self._thread.join(30)
+        self._gc_window.close()
         self.world.close()
 
     # -- callbacks (executor thread) ----------------------------------------------------------------
@@ -213,6 +217,7 @@ class SimNode(Prefracture, Node):
         try:
             self._loop()
         except Exception as exc:  # report, do not die silently
+            self._gc_window.close()
             if self._stop or not self.context.ok():   # shutting down: publishers may be gone already
                 return
             self.get_logger().error(f"world thread stopped: {type(exc).__name__}: {exc}")
@@ -220,6 +225,7 @@ class SimNode(Prefracture, Node):
             self.done.set()
 
     def _loop(self) -> None:
+        gc.freeze()                                     # the scene and the world live on: out of full collections
         self._wall_start = time.monotonic()
         self.scene_pub.publish(scene_to_msg(self._scene_bodies, self.world.time))
         self.event("start", scene=self.scene.source, duration=self.scene.world.duration)
@@ -232,6 +238,7 @@ class SimNode(Prefracture, Node):
                     self._received.clear()
                 self._stages.clear()
                 self._moving.clear()
+                self._gc_window.close()
                 self._reset_prefracture()
                 self.world.reset()
                 self._markers.clear()
@@ -406,6 +413,7 @@ class SimNode(Prefracture, Node):
                        breaking_speed=float(arrived.parameters.breaking_speed.value))
             return
         parked = 0
+        self._gc_window.open()                         # closed after the shards' first step (_report_moving)
         if forecast is not None and forecast.shards is not None:
             shards, parked = forecast.shards, forecast.parked
         else:
@@ -456,6 +464,7 @@ class SimNode(Prefracture, Node):
             event.update(stages=stages, latency=now - t["detected"])
             self.event("swap", **event)
         self._moving.clear()
+        self._gc_window.close()
 
 
 def main(args=None) -> None:
