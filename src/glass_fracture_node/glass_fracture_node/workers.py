@@ -9,10 +9,11 @@ Dask client's thread: it must only hand the outcome over to the executor thread 
 * :class:`LocalPool`: ``workers`` processes from the ``forkserver`` context (an rclpy process is never
   forked: the fork server is a clean process that imported the core once and ran :func:`warm_up`, so every
   worker, a replacement too, starts warm: a cold process spends some 200 ms of its first fracture importing
-  the rest of the core and on first calls). :meth:`LocalPool.wait_ready` waits until every worker is up. One dispatcher thread per
-  worker sends one job at a time over a pipe, so the pool knows which process runs which job: a job past
-  its deadline is cancelled by killing that process (it is replaced at once), and a worker that dies
-  (killed, out of memory) is replaced and its lost job submitted again, up to :data:`RETRIES` times.
+  the rest of the core and on first calls). :meth:`LocalPool.wait_ready` waits until every worker is up.
+  One dispatcher thread per worker sends one job at a time over a pipe, so the pool knows which process
+  runs which job: a job past its deadline is cancelled by killing that process (it is replaced at once),
+  and a worker that dies (killed, out of memory) is replaced and its lost job submitted again, up to
+  :data:`RETRIES` times.
 * :class:`~.dask_pool.DaskPool`: each job is ``distributed.Client.submit(compute, ..., pure=False, retries=2)`` on the
   scheduler at ``address``; Dask reschedules the work of a worker that dies. A job past its deadline is
   answered as cancelled at once and the worker running it is restarted (Dask cannot stop a running task).
