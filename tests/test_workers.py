@@ -210,6 +210,7 @@ def test_workers_and_scheduler_apply_at_the_next_contact():
         got = []
         try:
             first = node.dispatcher.pool
+            assert spin_until(executor, lambda: node._contacts_sub is not None, 30)
             assert first.size == 2 and len(first.pids()) == 2       # up before the node listens for contacts
             assert node.set_parameters([Parameter("workers", value=1)])[0].successful
             assert node.dispatcher._pool is first                       # replaced at the next contact, not now

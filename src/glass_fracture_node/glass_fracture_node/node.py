@@ -1,9 +1,9 @@
 """``glass_fracture_node``: contacts in, shards out; overrides as ROS parameters.
 
-Topics: subscribes ``contacts`` (ContactEvent), publishes ``shards`` (ShardArray, reliable,
-transient local: the answers to ``contacts`` only). Service: ``fracture`` (Fracture); its results go back to
-the caller and are also published on ``fracture_results`` (ShardArray, same QoS as ``shards``). Every
-fracture parameter is a ROS parameter that takes a number in its range or the string ``derived`` (use
+Topics: subscribes ``contacts`` (ContactEvent; once the workers are up and warm), publishes ``shards``
+(ShardArray, reliable, transient local: the answers to ``contacts`` only). Service: ``fracture`` (Fracture);
+its results go back to the caller and are also published on ``fracture_results`` (ShardArray, same QoS as
+``shards``). Every fracture parameter is a ROS parameter that takes a number in its range or the string ``derived`` (use
 physics / the documented default).
 
 The executor thread only converts, submits and publishes: the fracture itself runs in worker processes
@@ -61,6 +61,8 @@ TIME_BUDGET_RANGE = (0.0, 3600.0)
 MAX_WORKERS = 64
 #: s the node waits at start for its local workers to be up and warm before it subscribes to ``contacts``
 POOL_READY_TIMEOUT = 30.0
+#: s between looks at the workers while they start
+READY_POLL = 0.02
 
 
 def descriptor(name: str) -> ParameterDescriptor:
@@ -113,14 +115,16 @@ class FractureNode(Node):
         self._results_ready = self.create_guard_condition(self._on_results)
         self.dispatcher = Dispatcher(self.get_parameter("workers").value, self.scheduler,
                                      self._results_ready.trigger, log=self.get_logger().info)
-        # Start the workers now, not at the first contact, and hear contacts only once they are up and warm:
-        # a contact sent before is held by DDS discovery, not by a cold pool (whose first fracture would pay
-        # the fork server's import and the core's first calls, some 1 s on a loaded 2-core machine).
-        started = time.perf_counter()
-        if not self.dispatcher.wait_ready(POOL_READY_TIMEOUT):
-            self.get_logger().warning(f"workers not up after {POOL_READY_TIMEOUT:g} s; listening anyway")
-        self.pool_ready_seconds = time.perf_counter() - started
-        self.create_subscription(ContactEvent, "contacts", self._on_contact, CONTACTS_QOS)
+        # Start the workers now, not at the first contact, and hear contacts once they are up and warm (the
+        # fork server's import and warm-up, some 1 s on a loaded 2-core machine): a contact sent before waits
+        # for discovery, not for a cold pool. Parameters and the service are answered meanwhile.
+        self._started = time.monotonic()
+        self._contacts_sub = None
+        self._ready_timer = None
+        if self.dispatcher.wait_ready(0.0):
+            self._listen()
+        else:
+            self._ready_timer = self.create_timer(READY_POLL, self._listen_when_ready)
         self._service = DeferredService(self, Fracture, "fracture", self._on_fracture)
         # A contact repeated on the topic (a simulation re-sending after a late discovery) is answered
         # from here instead of being computed again; changed parameters make a new key. A repeat of a
@@ -130,8 +134,25 @@ class FractureNode(Node):
         # service requests without overrides: key -> [[contact, answer or None, publish on `shards` when ready,
         # the replies waiting for it]]
         self._ahead: collections.OrderedDict = collections.OrderedDict()
-        self.get_logger().info(f"ready: {len(self.materials)} materials, {len(PARAMETERS)} overridable parameters; "
-                               f"workers up in {self.pool_ready_seconds:.2f} s")
+        self.get_logger().info(f"ready: {len(self.materials)} materials, {len(PARAMETERS)} overridable parameters")
+
+    def _listen(self) -> None:
+        """Subscribe to ``contacts`` (once)."""
+        if self._contacts_sub is None:
+            self._contacts_sub = self.create_subscription(ContactEvent, "contacts", self._on_contact, CONTACTS_QOS)
+            self.get_logger().info(f"listening on '{self._contacts_sub.topic_name}': workers up in "
+                                   f"{time.monotonic() - self._started:.2f} s")
+
+    def _listen_when_ready(self) -> None:
+        """Timer: subscribe once the workers are up, or after POOL_READY_TIMEOUT s whatever they do."""
+        late = time.monotonic() - self._started > POOL_READY_TIMEOUT
+        if not (self.dispatcher.wait_ready(0.0) or late):
+            return
+        if late:
+            self.get_logger().warning(f"workers not up after {POOL_READY_TIMEOUT:g} s; listening anyway")
+        self.destroy_timer(self._ready_timer)
+        self._ready_timer = None
+        self._listen()
 
     # -- parameters -------------------------------------------------------------------
     def _declare_scale_parameters(self) -> None:

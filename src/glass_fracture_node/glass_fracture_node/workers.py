@@ -203,7 +203,7 @@ class LocalPool:
         self._closed = False
         self._workers: list[_Worker | None] = [None] * self.size
         self._running: dict[int, Job] = {}
-        self._started = threading.Semaphore(0)          # one release per slot whose first worker start ended
+        self._up = 0                                    # slots whose first worker start has ended
         self._threads = [threading.Thread(target=self._serve, args=(i,), daemon=True, name=f"fracture-dispatch-{i}")
                          for i in range(self.size)]
         for t in self._threads:
@@ -217,14 +217,9 @@ class LocalPool:
 
     def wait_ready(self, timeout: float) -> bool:
         """Wait up to ``timeout`` s until every slot has tried to start its worker (the fork server's import
-        and warm-up included); True when all did in time."""
-        deadline = time.monotonic() + timeout
-        for _ in range(self.size):
-            if not self._started.acquire(timeout=max(0.0, deadline - time.monotonic())):
-                return False
-        for _ in range(self.size):                      # later callers see the pool ready too
-            self._started.release()
-        return True
+        and warm-up included); True when all did in time (0 = only look)."""
+        with self._cv:
+            return self._cv.wait_for(lambda: self._up >= self.size, timeout)
 
     def pids(self) -> list[int]:
         """The process ids of the live workers (a killed one is replaced by a new pid)."""
@@ -255,7 +250,9 @@ class LocalPool:
             self._workers[slot] = _Worker(self._ctx)
         except Exception as exc:                        # e.g. the node stopping while we start
             self._log(f"worker {slot} did not start: {exc}")
-        self._started.release()
+        with self._cv:
+            self._up += 1
+            self._cv.notify_all()
         while True:
             with self._cv:
                 while not self._queue and not self._closed:
