@@ -1,9 +1,9 @@
 """``glass_fracture_node``: contacts in, shards out; overrides as ROS parameters.
 
-Topics: subscribes ``contacts`` (ContactEvent), publishes ``shards`` (ShardArray, reliable,
-transient local: the answers to ``contacts`` only). Service: ``fracture`` (Fracture); its results go back to
-the caller and are also published on ``fracture_results`` (ShardArray, same QoS as ``shards``). Every
-fracture parameter is a ROS parameter that takes a number in its range or the string ``derived`` (use
+Topics: subscribes ``contacts`` (ContactEvent; once the workers are up and warm), publishes ``shards``
+(ShardArray, reliable, transient local: the answers to ``contacts`` only). Service: ``fracture`` (Fracture);
+its results go back to the caller and are also published on ``fracture_results`` (ShardArray, same QoS as
+``shards``). Every fracture parameter is a ROS parameter that takes a number in its range or the string ``derived`` (use
 physics / the documented default).
 
 The executor thread only converts, submits and publishes: the fracture itself runs in worker processes
@@ -59,6 +59,10 @@ FORECAST_CACHE = 8
 #: Accepted time_budget (s); 0 = no limit.
 TIME_BUDGET_RANGE = (0.0, 3600.0)
 MAX_WORKERS = 64
+#: s the node waits at start for its local workers to be up and warm before it subscribes to ``contacts``
+POOL_READY_TIMEOUT = 30.0
+#: s between looks at the workers while they start
+READY_POLL = 0.02
 
 
 def descriptor(name: str) -> ParameterDescriptor:
@@ -111,8 +115,16 @@ class FractureNode(Node):
         self._results_ready = self.create_guard_condition(self._on_results)
         self.dispatcher = Dispatcher(self.get_parameter("workers").value, self.scheduler,
                                      self._results_ready.trigger, log=self.get_logger().info)
-        self.dispatcher.pool                   # start the workers now, not at the first contact
-        self.create_subscription(ContactEvent, "contacts", self._on_contact, CONTACTS_QOS)
+        # Start the workers now, not at the first contact, and hear contacts once they are up and warm (the
+        # fork server's import and warm-up, some 1 s on a loaded 2-core machine): a contact sent before waits
+        # for discovery, not for a cold pool. Parameters and the service are answered meanwhile.
+        self._started = time.monotonic()
+        self._contacts_sub = None
+        self._ready_timer = None
+        if self.dispatcher.wait_ready(0.0):
+            self._listen()
+        else:
+            self._ready_timer = self.create_timer(READY_POLL, self._listen_when_ready)
         self._service = DeferredService(self, Fracture, "fracture", self._on_fracture)
         # A contact repeated on the topic (a simulation re-sending after a late discovery) is answered
         # from here instead of being computed again; changed parameters make a new key. A repeat of a
@@ -123,6 +135,24 @@ class FractureNode(Node):
         # the replies waiting for it]]
         self._ahead: collections.OrderedDict = collections.OrderedDict()
         self.get_logger().info(f"ready: {len(self.materials)} materials, {len(PARAMETERS)} overridable parameters")
+
+    def _listen(self) -> None:
+        """Subscribe to ``contacts`` (once)."""
+        if self._contacts_sub is None:
+            self._contacts_sub = self.create_subscription(ContactEvent, "contacts", self._on_contact, CONTACTS_QOS)
+            self.get_logger().info(f"listening on '{self._contacts_sub.topic_name}': workers up in "
+                                   f"{time.monotonic() - self._started:.2f} s")
+
+    def _listen_when_ready(self) -> None:
+        """Timer: subscribe once the workers are up, or after POOL_READY_TIMEOUT s whatever they do."""
+        late = time.monotonic() - self._started > POOL_READY_TIMEOUT
+        if not (self.dispatcher.wait_ready(0.0) or late):
+            return
+        if late:
+            self.get_logger().warning(f"workers not up after {POOL_READY_TIMEOUT:g} s; listening anyway")
+        self.destroy_timer(self._ready_timer)
+        self._ready_timer = None
+        self._listen()
 
     # -- parameters -------------------------------------------------------------------
     def _declare_scale_parameters(self) -> None:
@@ -217,7 +247,7 @@ class FractureNode(Node):
         if job is not None:
             core_contact, overrides, predicted = job
             outcome = compute(core_contact, overrides, self.laws)
-            got.append(self._result_msg(contact, outcome, predicted, time.perf_counter()))
+            got.append(self._result_msg(contact, outcome, predicted, time.monotonic()))
         return got[0]
 
     def _submit(self, contact: ContactEvent, names, values, node_overrides, answer) -> None:
@@ -229,7 +259,7 @@ class FractureNode(Node):
         if job is not None:
             core_contact, overrides, predicted = job
             self.dispatcher.submit(core_contact, overrides, self.laws, self.time_budget,
-                                   (contact, answer, predicted, time.perf_counter()))
+                                   (contact, answer, predicted, time.monotonic()))
 
     def _prepare(self, contact: ContactEvent, names, values, node_overrides, answer):
         """(core contact, overrides, predicted shards), or None when refused (then answered at once)."""
@@ -264,6 +294,18 @@ class FractureNode(Node):
         for (contact, answer, predicted, start), outcome in self.dispatcher.drain():
             answer(self._result_msg(contact, outcome, predicted, start))
 
+    @staticmethod
+    def _hops(outcome, start: float, drained: float) -> str:
+        """Where the time from submission went (ms): to the worker, the fracture, back on the executor thread."""
+        if not outcome.started:                        # computed in this process (:meth:`fracture`)
+            return f"{1000 * (time.monotonic() - start):.0f} ms from submission"
+        to_worker = outcome.started - start
+        back = drained - outcome.started - outcome.seconds
+        if not 0.0 <= to_worker <= drained - start:     # a worker on another machine (Dask): another clock
+            return f"{1000 * (drained - start):.0f} ms from submission"
+        return (f"{1000 * (drained - start):.0f} ms from submission: to the worker {1000 * to_worker:.0f}, "
+                f"back to the executor {1000 * back:.0f}, message {1000 * (time.monotonic() - drained):.0f}")
+
     def _result_msg(self, contact: ContactEvent, outcome, predicted: float, start: float) -> ShardArray:
         log = self.get_logger()
         if not outcome.ok:
@@ -277,6 +319,7 @@ class FractureNode(Node):
             log.warning(f"contact {contact.contact_id} not fractured: {outcome.reason}")
             return failure_msg(contact, outcome.reason)
         result = outcome.result
+        drained = time.monotonic()
         self.dispatcher.learn(outcome.seconds, predicted)
         try:
             msg = result_to_msg(contact, result)
@@ -294,7 +337,7 @@ class FractureNode(Node):
                  f"{p.count(CrackFamily.RADIAL)} radials, {p.count(CrackFamily.BRANCH)} branches, "
                  f"{p.rings} of {int(result.parameters['concentrics'])} concentric rings "
                  f"in {1000 * outcome.seconds:.0f} ms "
-                 f"(worker {outcome.pid}; {1000 * (time.perf_counter() - start):.0f} ms from submission)")
+                 f"(worker {outcome.pid}; {self._hops(outcome, start, drained)})")
         dropped = p.dropped_rings                     # the count above is short: say why
         if dropped:
             more = f"; and {len(dropped) - 5} more" if len(dropped) > 5 else ""
