@@ -367,47 +367,42 @@ def solid_contact(name: str, vertices: np.ndarray, triangles: np.ndarray, seed: 
     return CurvedContact(pane, p + 0.5 * h * n, -8.0 * n, impactor_mass=0.2, impactor_radius=0.02, seed=seed)
 
 
+def solid_runs(solid_of, forget_offset: bool = False) -> dict:
+    """Shape name -> (the solid, the fracture's result) for each shape's closed solid ``solid_of(name)``
+    (vertices, triangles); ``forget_offset``: its offset region forgotten, every shard cut with manifold3d."""
+    out = {}
+    for name in SHAPES:
+        contact = solid_contact(name, *solid_of(name))
+        if forget_offset:
+            contact.pane.solid = dataclasses.replace(contact.pane.solid, offset=None)
+        out[name] = (contact.pane.solid, run(contact, FEW))
+    return out
+
+
 @pytest.fixture(scope="module")
 def cut_results():
     """The issue's four shapes given as closed thin solids: shards cut from them with manifold3d where the
     solid is not exactly its mid-surface's offset (:mod:`.shell`), its prisms where it is."""
-    out = {}
-    for name in SHAPES:
-        contact = solid_contact(name, *thin_solid_of(name))
-        out[name] = (contact.pane.solid, run(contact, FEW))
-    return out
+    return solid_runs(thin_solid_of)
 
 
 @pytest.fixture(scope="module")
 def stl_results(tmp_path_factory):
     """The same solids as float32 STL files: their offset found within the rounding, prisms where it is."""
     folder = tmp_path_factory.mktemp("stl")
-    out = {}
-    for name in SHAPES:
-        contact = solid_contact(name, *stl_solid_of(name, folder))
-        out[name] = (contact.pane.solid, run(contact, FEW))
-    return out
+    return solid_runs(lambda name: stl_solid_of(name, folder))
 
 
 @pytest.fixture(scope="module")
 def flipped_results():
     """The same solids with their inner faces split along the quads' other diagonals (:func:`flipped_solid_of`)."""
-    out = {}
-    for name in SHAPES:
-        contact = solid_contact(name, *flipped_solid_of(name))
-        out[name] = (contact.pane.solid, run(contact, FEW))
-    return out
+    return solid_runs(flipped_solid_of)
 
 
 @pytest.fixture(scope="module")
 def manifold_results():
     """The same solids with their offset region forgotten: every shard is cut with manifold3d."""
-    out = {}
-    for name in SHAPES:
-        contact = solid_contact(name, *thin_solid_of(name))
-        contact.pane.solid = dataclasses.replace(contact.pane.solid, offset=None)
-        out[name] = (contact.pane.solid, run(contact, FEW))
-    return out
+    return solid_runs(thin_solid_of, forget_offset=True)
 
 
 def winding_per_shard(points: np.ndarray, shards) -> np.ndarray:
