@@ -12,6 +12,15 @@ below the ground goes up onto it and is given the inelastic ground contact with 
 corners in the ground (one corner for a tumbling chip, a face's for a shard landing flat: a single corner there
 would set it rocking). The contact takes energy, the lift gives m g d, less than the m v^2 / 2 taken whenever the
 shard moved more than 2 g dt^2 into the ground in the step.
+
+Only shards that may reach the ground are read: one broadphase query (``getOverlappingObjects``) names the bodies
+whose bounds come within FLOOR_SLACK of it (the ground plane, resting and static bodies are dropped from it). Bullet
+computes those bounds at the start of a step over the body's unconstrained motion through it (the pose it starts
+at and the one gravity and its velocity take it to), so a contact that pushes a body down in the step can carry it
+beyond them, by its velocity change from contacts times dt (and split impulse by a share of a penetration); the
+query reaches SLACK_SPEED dt, at least FLOOR_SLACK, above the ground (a measured worst over the 1,202-shard window
+at 240 Hz: 7 mm, 1.7 m/s). ``tests/test_floor.py`` checks the query against reading every
+awake shard, step by step.
 """
 
 from __future__ import annotations
@@ -26,6 +35,11 @@ from .swap import SHARD_MARGIN
 #: m: how deep a hull vertex may lie below the ground at the end of a step (the shards' collision margin: Bullet's
 #: surface lies this far outside the hull, so a vertex at -FLOOR_MARGIN is a penetration of twice the margin)
 FLOOR_MARGIN = SHARD_MARGIN
+#: m/s, m: the broadphase query reaches SLACK_SPEED dt, at least FLOOR_SLACK, above the ground (module doc): a
+#: downward velocity change from contacts in one step six times the worst measured
+SLACK_SPEED, FLOOR_SLACK = 10.0, 0.04
+#: m: the query's horizontal and lower extent (the world's bounds)
+WORLD_EXTENT = 1e6
 #: friction coefficient of the ground plane; Bullet's friction of a contact is the product of the two bodies'
 GROUND_FRICTION = 0.8
 
@@ -51,6 +65,14 @@ class Floor:
         cache[key] = (s.hulls, len(s.hulls), vertices, owner, starts, reach, friction)
         return vertices, owner, starts, reach, friction
 
+    def _body_array(self, s) -> np.ndarray:
+        """(n,) int: the bodies of a shard set as an array, cached per body list (a clustered pane's changes)."""
+        cache = self.__dict__.setdefault("_body_arrays", {})
+        hit = cache.get(id(s))
+        if hit is None or hit[0] is not s.bodies or len(hit[1]) != len(s.bodies):
+            hit = cache[id(s)] = (s.bodies, np.array(s.bodies, int))
+        return hit[1]
+
     def lowest_shard_point(self) -> float:
         """m: the lowest vertex of any shard's collision hull (world z), resting shards included."""
         low = np.inf
@@ -63,6 +85,14 @@ class Floor:
             low = min(low, float((np.einsum("kj,kj->k", vertices, third[owner]) + pos[owner, 2]).min()))
         return low
 
+    def _near_ground(self) -> np.ndarray:
+        """Ids of the bodies whose broadphase bounds come within SLACK_SPEED dt (at least FLOOR_SLACK) of the
+        ground (module doc): one query, static and resting bodies among them."""
+        top = float(self.scene.world.ground_height) - FLOOR_MARGIN + max(FLOOR_SLACK, SLACK_SPEED * self.dt)
+        found = pybullet.getOverlappingObjects([-WORLD_EXTENT, -WORLD_EXTENT, -WORLD_EXTENT],
+                                               [WORLD_EXTENT, WORLD_EXTENT, top], physicsClientId=self.client)
+        return np.array([f[0] for f in found], int) if found else np.zeros(0, int)
+
     def _keep_above_floor(self) -> int:
         """Lift every awake shard deeper than FLOOR_MARGIN in the ground onto it; returns how many were lifted."""
         w = self.scene.world
@@ -73,49 +103,67 @@ class Floor:
         releasing = {r[1] for r in self.releasing} if self.releasing else ()
         lifted = 0
         get = p.getBasePositionAndOrientation
+        found = self._near_ground()
+        if not len(found):
+            return 0
+        near_ground = np.zeros(int(found.max()) + 1, bool)
+        near_ground[found] = True
         for s in self.shard_sets:
             if not s.bodies or len(s.hulls) != len(s.bodies):
                 continue
-            vertices, owner, starts, reach, friction = self._packed_hulls(s)
-            awake = np.array([b not in resting and b not in releasing for b in s.bodies], bool)
-            if not awake.any():
+            ids = self._body_array(s)
+            inside = np.nonzero(ids < len(near_ground))[0]
+            index = [i for i in inside[near_ground[ids[inside]]].tolist()
+                     if s.bodies[i] not in resting and s.bodies[i] not in releasing]
+            if not index:
                 continue
-            index = np.nonzero(awake)[0]
-            states = [get(s.bodies[i], physicsClientId=c) for i in index.tolist()]
-            height = np.full(len(s.bodies), np.inf)         # resting shards are not read: never lifted
-            height[index] = [st[0][2] for st in states]
-            near = height - reach < ground - FLOOR_MARGIN   # no corner lies farther below the centre than its reach
-            if not near.any():
+            vertices, _, starts, reach, friction = self._packed_hulls(s)
+            states = [get(s.bodies[i], c) for i in index]       # positional client: cheaper to parse
+            height = np.array([st[0][2] for st in states])
+            index = np.array(index, int)
+            keep = height - reach[index] < ground - FLOOR_MARGIN   # no corner lies farther below than its reach
+            if not keep.any():
                 continue
-            pick = np.nonzero(near[index])[0]               # positions in ``index`` and ``states``
-            index, states = index[pick], [states[j] for j in pick.tolist()]
-            third = np.zeros((len(s.bodies), 3))
-            third[index] = quaternion_matrix(np.array([st[1] for st in states])).reshape(-1, 3, 3)[:, 2, :]
-            z = np.einsum("kj,kj->k", vertices, third[owner])
-            low = (np.minimum.reduceat(z, starts) + height - ground)[index]
+            index, height = index[keep], height[keep]
+            states = [st for st, k in zip(states, keep.tolist()) if k]
+            quats = np.array([st[1] for st in states])
+            # the hull vertices of these shards only, and their heights above the ground (m)
+            counts = np.diff(np.r_[starts, len(vertices)])[index]
+            first = np.r_[0, np.cumsum(counts)[:-1]]
+            owner = np.repeat(np.arange(len(index)), counts)
+            verts = vertices[np.repeat(starts[index] - first, counts) + np.arange(int(counts.sum()))]
+            z = np.einsum("kj,kj->k", verts, _z_rows(quats)[owner]) + height[owner] - ground
+            low = np.minimum.reduceat(z, first)
             deep = np.nonzero(low < -FLOOR_MARGIN)[0]
             if not len(deep):
                 continue
             rows = index[deep]                                  # shard indices in the set
             # the corners in the ground: their centre is the contact (one corner for a tumbling chip, a face's
             # centre for a shard landing flat: a single corner there would set it rocking)
-            under = (z + height[owner] - ground < 0) & np.isin(owner, rows)
-            sums = np.zeros((len(s.bodies), 3))
-            np.add.at(sums, owner[under], vertices[under])
-            local = sums[rows] / np.bincount(owner[under], minlength=len(s.bodies))[rows, None]
-            quats = np.array([states[j][1] for j in deep.tolist()])
+            under = (z < 0) & np.isin(owner, deep)
+            sums = np.zeros((len(index), 3))
+            np.add.at(sums, owner[under], verts[under])
+            local = sums[deep] / np.bincount(owner[under], minlength=len(index))[deep, None]
+            quats = quats[deep]
             rot = quaternion_matrix(quats).reshape(-1, 3, 3)
             inverse = np.einsum("nij,nj,nkj->nik", rot, 1.0 / np.asarray(s.moments, float)[rows], rot)
             bodies = [s.bodies[i] for i in rows.tolist()]
-            lin, ang = zip(*(p.getBaseVelocity(b, physicsClientId=c) for b in bodies))
+            lin, ang = zip(*(p.getBaseVelocity(b, c) for b in bodies))
             lin, ang = ground_impulse(np.asarray(s.masses, float)[rows], inverse, np.einsum("nij,nj->ni", rot, local),
                                       np.array(lin), np.array(ang), GROUND_FRICTION * friction)
             for j, body, v, w, q in zip(deep.tolist(), bodies, lin.tolist(), ang.tolist(), quats.tolist()):
                 x, y, h = states[j][0]
-                p.resetBasePositionAndOrientation(body, [x, y, h - low[j]], q, physicsClientId=c)
+                p.resetBasePositionAndOrientation(body, [x, y, h - float(low[j])], q, physicsClientId=c)
                 p.resetBaseVelocity(body, v, w, physicsClientId=c)
             lifted += len(deep)
         return lifted
+
+
+def _z_rows(quats: np.ndarray) -> np.ndarray:
+    """(n, 3): the world z row of each rotation given as a unit quaternion (n, 4) xyzw (body-frame vector -> its
+    world z component)."""
+    x, y, z, w = quats.T
+    return np.column_stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)])
 
 
 def ground_impulse(mass: np.ndarray, inverse_inertia: np.ndarray, r: np.ndarray, lin: np.ndarray, ang: np.ndarray,
