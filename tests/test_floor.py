@@ -8,7 +8,6 @@ import numpy as np
 from glass_fracture_api.frames import quaternion_matrix
 from glass_sim_node.scene import load_scene
 from glass_sim_node.world import World
-from glass_sim_node.world.floor import FLOOR_MARGIN
 
 from conftest import ROOT
 from simutil import MATERIALS, assert_on_floor, core_shards, run_until_contact

@@ -287,10 +287,11 @@ class SimNode(Prefracture, Node):
             self._publish_markers()
 
     def _publish_poses(self) -> None:
+        read = self.world.read_poses()                   # every body's pose, read once for both
         if self._energy_available:                       # the energy budget, sampled at every pose message
-            self._energy_last = self.world.energy()
+            self._energy_last = self.world.energy(read)
             self._energy_max = max(self._energy_max, self._energy_last)
-        ids, index, poses = self.world.shard_poses()
+        ids, index, poses = self.world.shard_poses(read)
         imp_ids, imp_poses = self.world.impactor_poses()
         self.poses_pub.publish(poses_to_msg(self.world.time, ids, index, poses, imp_ids, imp_poses))
 

@@ -407,16 +407,18 @@ class Clusters:
             s.owner[idx] = j
 
     # -- readout --------------------------------------------------------------------------------------
-    def _append_cluster_poses(self, s, ids: list, index: list, poses: list) -> bool:
-        """For a clustered set: append its fragments' ids, indices and poses (see shard_poses) and say so."""
+    def _append_cluster_poses(self, s, ids: list, index: list, poses: list, pos=None, quat=None) -> bool:
+        """For a clustered set: append its fragments' ids, indices and poses (see shard_poses) and say so; ``pos``,
+        ``quat``: its bodies' poses as read this step (read here without them)."""
         if not isinstance(s, _ClusteredShards):
             return False
         out = s.frozen_pose.copy()
         if s.bodies:
-            states = [pybullet.getBasePositionAndOrientation(b, physicsClientId=self.client) for b in s.bodies]
-            q = quaternion_multiply(np.array([st[1] for st in states]), s.axes_conjugate)
+            if pos is None or len(pos) != len(s.bodies):
+                pos, quat = self.body_poses(s.bodies)
+            q = quaternion_multiply(quat, s.axes_conjugate)
             rotation = quaternion_matrix(q).reshape(-1, 3, 3)
-            body = np.hstack([np.array([st[0] for st in states]) - np.einsum("nij,nj->ni", rotation, s.centroid), q])
+            body = np.hstack([pos - np.einsum("nij,nj->ni", rotation, s.centroid), q])
             live = s.owner >= 0
             out[live] = body[s.owner[live]]
         poses.append(out)

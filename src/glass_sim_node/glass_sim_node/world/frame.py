@@ -9,6 +9,9 @@ from glass_fracture_api.frames import matrix_quaternion
 
 #: steps between checks of the contact forces on shards held by a frame
 HOLD_CHECK = 2
+#: awake held shards up to which their contacts are asked shard by shard (each query scans the world's contact
+#: manifolds in C; the whole list costs a Python tuple per contact point, a thousand or more while a pane lands)
+FEW_HELD = 8
 
 
 class Frame:
@@ -37,10 +40,17 @@ class Frame:
         awake = [body for body in self.held if body not in self.resting]
         if not awake:
             return
+        held = np.array(awake, int)
+        limits = np.array([self.held[body][2] for body in awake])
+        if len(awake) <= FEW_HELD and self._contact_step != self.steps:
+            get, c = pybullet.getContactPoints, self.client
+            total = np.array([sum(cp[9] for cp in get(bodyA=body, physicsClientId=c)) for body in awake])
+            for body in held[total > limits].tolist():
+                self.unhold(body)
+            return
         a, b, _, force = self._contacts_of(awake)
         if not len(a):
             return
-        held = np.array(awake, int)
         where = np.full(int(max(a.max(), b.max(), held.max())) + 1, -1)
         where[held] = np.arange(len(held))
         total = np.zeros(len(held))
@@ -48,7 +58,6 @@ class Frame:
             k = where[side]
             mine = k >= 0
             np.add.at(total, k[mine], force[mine])
-        limits = np.array([self.held[body][2] for body in held.tolist()])
         for body in held[total > limits].tolist():
             self.unhold(body)
 

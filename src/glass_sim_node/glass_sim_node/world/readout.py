@@ -20,7 +20,7 @@ class Readout:
     def body_poses(self, bodies: list[int]) -> tuple[np.ndarray, np.ndarray]:
         """(positions (n, 3) m, quaternions (n, 4) xyzw) of bodies; a resting shard's from the pose it rests in."""
         get, c, rest, resting = pybullet.getBasePositionAndOrientation, self.client, self.rest_pose, self.resting
-        states = [rest[b] if b in resting and b in rest else get(b, physicsClientId=c) for b in bodies]
+        states = [rest[b] if b in resting and b in rest else get(b, c) for b in bodies]   # positional: cheaper
         if not states:
             return np.zeros((0, 3)), np.zeros((0, 4))
         pos, quat = zip(*states)
@@ -30,7 +30,7 @@ class Readout:
         """(linear (n, 3) m/s, angular (n, 3) rad/s, world frame) of bodies; a resting shard's are zero."""
         get, c, rest, resting = pybullet.getBaseVelocity, self.client, self.rest_pose, self.resting
         still = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
-        states = [still if b in resting and b in rest else get(b, physicsClientId=c) for b in bodies]
+        states = [still if b in resting and b in rest else get(b, c) for b in bodies]
         if not states:
             return np.zeros((0, 3)), np.zeros((0, 3))
         lin, ang = zip(*states)
@@ -40,15 +40,20 @@ class Readout:
         """:meth:`body_poses` of one shard set (bodies may be split, merged or moved between steps: no cache)."""
         return self.body_poses(s.bodies)
 
-    def shard_poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(contact ids (n,), shard index (n,), poses (n, 7)): each pose maps pane-frame mesh vertices to the world."""
+    def read_poses(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """:meth:`set_poses` of every shard set, read once for :meth:`energy` and :meth:`shard_poses` of one step."""
+        return [self.set_poses(s) for s in self.shard_sets]
+
+    def shard_poses(self, read=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(contact ids (n,), shard index (n,), poses (n, 7)): each pose maps pane-frame mesh vertices to the world.
+        ``read``: :meth:`read_poses` of this step (read here without it)."""
         ids, index, poses = [], [], []
-        for s in self.shard_sets:
-            if self._append_cluster_poses(s, ids, index, poses):     # diced panes in clusters (world/clusters.py)
+        read = read if read is not None else self.read_poses()
+        for s, (pos, quat) in zip(self.shard_sets, read):
+            if self._append_cluster_poses(s, ids, index, poses, pos, quat):   # diced panes in clusters (clusters.py)
                 continue
             if not s.bodies:
                 continue
-            pos, quat = self.set_poses(s)
             # v_world = R_B A^T (v_pane - c) + p_B  ->  rotation q_B * conj(q_A), translation p_B - R c
             q = quaternion_multiply(quat, s.axes_conjugate)
             rotation = quaternion_matrix(q).reshape(-1, 3, 3)
@@ -60,18 +65,18 @@ class Readout:
             return np.zeros(0, np.uint64), np.zeros(0, np.uint32), np.zeros((0, 7))
         return np.concatenate(ids), np.concatenate(index), np.vstack(poses)
 
-    def energy(self) -> float:
+    def energy(self, read=None) -> float:
         """J: kinetic (translation + rotation) plus potential energy (above the ground height, uniform
-        gravity) of every shard and impactor in the world."""
+        gravity) of every shard and impactor in the world. ``read``: :meth:`read_poses` of this step."""
         c = self.client
         g = -float(self.scene.world.gravity[2])
         z0 = self.scene.world.ground_height
         bodies, masses, moments, positions, orientations = [], [], [], [], []
-        for s in self.shard_sets:
+        read = read if read is not None else self.read_poses()
+        for s, (pos, quat) in zip(self.shard_sets, read):
             bodies += s.bodies
             masses += s.masses
             moments.append(s.moments)
-            pos, quat = self.set_poses(s)
             positions.append(pos)
             orientations.append(quat)
         for imp in self.impactors:
