@@ -140,7 +140,9 @@ class Floor:
             rows = index[deep]                                  # shard indices in the set
             # the corners in the ground: their centre is the contact (one corner for a tumbling chip, a face's
             # centre for a shard landing flat: a single corner there would set it rocking)
-            under = (z < 0) & np.isin(owner, deep)
+            is_deep = np.zeros(len(index), bool)
+            is_deep[deep] = True
+            under = (z < 0) & is_deep[owner]
             sums = np.zeros((len(index), 3))
             np.add.at(sums, owner[under], verts[under])
             local = sums[deep] / np.bincount(owner[under], minlength=len(index))[deep, None]
@@ -178,11 +180,15 @@ def ground_impulse(mass: np.ndarray, inverse_inertia: np.ndarray, r: np.ndarray,
     cross[:, 0, 1], cross[:, 0, 2], cross[:, 1, 2] = -r[:, 2], r[:, 1], -r[:, 0]
     cross -= np.transpose(cross, (0, 2, 1))
     k = np.eye(3) / mass[:, None, None] - cross @ inverse_inertia @ cross      # point velocity per unit impulse
-    point = lin + np.cross(ang, r)
+    point = lin - (cross @ ang[:, :, None])[:, :, 0]                          # v + w x r = v - [r]x w
     impulse = np.zeros((n, 3))
     impulse[:, 2] = np.maximum(-point[:, 2], 0.0) / k[:, 2, 2]              # N s along +z
-    slip = (point + np.einsum("nij,nj->ni", k, impulse))[:, :2]
-    stop = -np.linalg.solve(k[:, :2, :2], slip[:, :, None])[:, :, 0]       # the impulse that stops the slip
-    size = np.linalg.norm(stop, axis=1)
+    slip = point[:, :2] + k[:, :2, 2] * impulse[:, 2:]
+    # the impulse that stops the slip: the 2 x 2 tangential block of k inverted in closed form
+    a, b, c, d = k[:, 0, 0], k[:, 0, 1], k[:, 1, 0], k[:, 1, 1]
+    det = a * d - b * c
+    stop = -np.column_stack([d * slip[:, 0] - b * slip[:, 1], a * slip[:, 1] - c * slip[:, 0]]) / det[:, None]
+    size = np.sqrt((stop * stop).sum(1))
     impulse[:, :2] = stop * np.minimum(1.0, friction * impulse[:, 2] / np.maximum(size, 1e-300))[:, None]
-    return lin + impulse / mass[:, None], ang + np.einsum("nij,nj->ni", inverse_inertia, np.cross(r, impulse))
+    torque = (cross @ impulse[:, :, None])[:, :, 0]                              # r x J
+    return lin + impulse / mass[:, None], ang + (inverse_inertia @ torque[:, :, None])[:, :, 0]
