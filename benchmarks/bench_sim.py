@@ -6,7 +6,8 @@
    /clock, shard_poses at 60 Hz), alternating step by step over the same falling shards; the ratio is
    the node's overhead (target <= 1.10), and dt / step time the real-time factor (targets >= 1.0 at
    300 shards, >= 0.3 at 1,200: the windows of ISSUE_WINDOWS, each over the first 2 s after the break, the
-   fall and the landing). Then the pile 2 s after the break: one node step's cost as a share of dt (target
+   fall and the landing; also by CPU time, process_time, which a machine shared with other work inflates
+   less than the wall clock). Then the pile 2 s after the break: one node step's cost as a share of dt (target
    <= 10 %). The in-process latency is fracture (with the convex pieces) plus swap. The reference patterns
    break the demo window into 666, 1,875 and some 6,000 shards (the comminution zone's chips included), so
    the issue's counts get windows of their own: the pattern of ``radials`` r and ``concentrics`` r // 2 or
@@ -144,19 +145,21 @@ def overhead(radials: int, concentrics: int, sim_seconds: float):
         marks.append(time.perf_counter())
         swap_s = marks[-1] - marks[0]
         parts = dict(zip(("fracture", "convert", "build", "first_step"), np.diff(marks)))
-        bare, tick = [], []
+        bare, tick, bare_cpu, tick_cpu = [], [], [], []
 
         def bare_step():
-            t = time.perf_counter()
+            t, u = time.perf_counter(), time.process_time()
             pybullet.stepSimulation(physicsClientId=world.client)
             bare.append(time.perf_counter() - t)
+            bare_cpu.append(time.process_time() - u)
             world.steps += 1                         # keep the world's clock in step with Bullet's
             world.time = world.steps * world.dt
 
         def node_step():
-            t = time.perf_counter()
+            t, u = time.perf_counter(), time.process_time()
             node.tick()
             tick.append(time.perf_counter() - t)
+            tick_cpu.append(time.process_time() - u)
 
         # ABBA order, one step at a time: the pile grows dearer to step as it falls, and neither side
         # may always go first
@@ -167,13 +170,14 @@ def overhead(radials: int, concentrics: int, sim_seconds: float):
         broke = contact.time
         while world.time < broke + REST_AFTER:
             node.tick()
+        cpu = (statistics.median(bare_cpu), statistics.median(tick_cpu))
         rest = []
         for _ in range(REST_STEPS):
             node_step()
             rest.append(tick.pop())
         resting = len(world.resting) / max(1, report.shards)
         return (report.shards, statistics.median(bare), statistics.median(tick), swap_s, world.dt,
-                statistics.median(rest), resting, parts)
+                statistics.median(rest), resting, parts, cpu)
     finally:
         node.world.close()
         node.destroy_node()
@@ -289,7 +293,8 @@ def latency_lines(results, passes: int, lead: float, modes=LATENCY_MODES) -> lis
 def tempered(sim_seconds: float, window: float = 0.25):
     """The demo window made fully tempered and diced at N50 = 40 (1 m^2: some 16,000 fragments), struck by its
     baseball: fracture and swap times, then the node's step (SimNode.tick, shard_poses at 60 Hz) over the first
-    ``sim_seconds`` after the break. Returns (fragments, fracture s, swap s, dt, step times s, window medians)."""
+    ``sim_seconds`` after the break. Returns (fragments, fracture s, swap s, dt, step times s, window medians,
+    median step CPU time s)."""
     library = load_materials()
     scene = yaml.safe_load((ROOT / "config" / "scenes" / "demo.yaml").read_text())
     scene["panes"][0]["material"] = "fully_tempered"
@@ -313,15 +318,16 @@ def tempered(sim_seconds: float, window: float = 0.25):
         t = time.perf_counter()
         report = world.swap(contact, shards)
         swap_s = time.perf_counter() - t
-        ticks, at = [], []
+        ticks, at, cpu = [], [], []
         while world.time < contact.time + sim_seconds:
-            t = time.perf_counter()
+            t, u = time.perf_counter(), time.process_time()
             node.tick()
             ticks.append(time.perf_counter() - t)
+            cpu.append(time.process_time() - u)
             at.append(world.time - contact.time)
         at = [int(a / window) for a in at]
         windows = [statistics.median([x for x, w in zip(ticks, at) if w == k]) for k in sorted(set(at))]
-        return report.shards, fracture_s, swap_s, world.dt, ticks, windows
+        return report.shards, fracture_s, swap_s, world.dt, ticks, windows, statistics.median(cpu)
     finally:
         node.world.close()
         node.destroy_node()
@@ -383,7 +389,7 @@ def main() -> int:
     windows = ",".join(f"{r}x{c}" for (r, c), _ in ISSUE_WINDOWS.values())
     parser.add_argument("--patterns", default=f"{windows},20x10,50x25,100x50",
                         help="radials x concentrics to run, comma separated (default: the issue's windows "
-                             f"{windows} and the three reference patterns)")
+                             f"{windows} and the three reference patterns; '' = none, e.g. the tempered pane alone)")
     parser.add_argument("--find-windows", action="store_true",
                         help="search the patterns nearest the issue's shard counts, print them and stop")
     parser.add_argument("--processes", choices=("on", "off"), default="on",
@@ -410,7 +416,7 @@ def main() -> int:
             r, c, n = find_window(target, contact, library)
             print(f"[bench] about {target} shards: {r} x {c} ({n} shards)", flush=True)
         return 0
-    patterns = [tuple(int(n) for n in item.split("x")) for item in args.patterns.split(",")]
+    patterns = [tuple(int(n) for n in item.split("x")) for item in args.patterns.split(",") if item]
     targets = {pattern: (count, rtf) for count, (pattern, rtf) in ISSUE_WINDOWS.items()}
     modes = tuple(m for m in LATENCY_MODES if args.latency_modes == "all"
                   or m[2] == (args.latency_modes == "forecast"))
@@ -428,7 +434,7 @@ def main() -> int:
         for radials, concentrics in patterns:
             # the issue's windows over the fall and the landing; the large reference patterns over less
             seconds = 2.0 if (radials, concentrics) in targets else {20: 2.0, 50: 1.0, 100: 0.4}.get(radials, 0.4)
-            shards, bare, tick, swap_s, dt, rest, resting, parts = overhead(radials, concentrics, seconds)
+            shards, bare, tick, swap_s, dt, rest, resting, parts, cpu = overhead(radials, concentrics, seconds)
             if (radials, concentrics) in targets:
                 count, rtf = targets[radials, concentrics]
                 verdicts.append(f"{radials} x {concentrics} ({shards} shards, the issue's {count}): real-time factor "
@@ -439,7 +445,8 @@ def main() -> int:
                     print(f"[bench] WARNING: {radials} x {concentrics} breaks the demo window into {shards} shards, "
                           f"not about {count}: run --find-windows and update ISSUE_WINDOWS", flush=True)
             print(f"[bench] {radials} x {concentrics}: {shards} shards, bare {1000 * bare:.2f} ms/step, "
-                  f"node {1000 * tick:.2f} ms/step, ratio {tick / bare:.3f}, real-time factor {dt / tick:.2f}, "
+                  f"node {1000 * tick:.2f} ms/step, ratio {tick / bare:.3f}, real-time factor {dt / tick:.2f} (by CPU "
+                  f"time: bare {1000 * cpu[0]:.2f}, node {1000 * cpu[1]:.2f} ms/step, {dt / cpu[1]:.2f}), "
                   f"contact -> shards moving (in process) {1000 * swap_s:.0f} ms ("
                   + ", ".join(f"{k} {1000 * v:.0f}" for k, v in parts.items()) + " ms), "
                   f"pile at {REST_AFTER:g} s {1000 * rest:.2f} ms/step = {100 * rest / dt:.1f} % of a step "
@@ -456,7 +463,7 @@ def main() -> int:
                       f"{1000 * fracture:.0f} ms; {parked} bodies parked ahead)", flush=True)
             rate, latency, stages = runs[True]
             rows.append((radials, concentrics, shards, bare, tick, dt, rate, latency, swap_s, rest, stages,
-                         runs[False][1], runs[False][2]))
+                         runs[False][1], runs[False][2], cpu))
         if args.latency_passes > 0:
             timed = latencies(latency_patterns, domain, pathlib.Path(tmp), args.lead, args.latency_passes, modes)
     lines = [] if not rows else [
@@ -465,13 +472,15 @@ def main() -> int:
              "medians over single steps taken in ABBA order (bare, node, node, bare, ...); the pile "
              f"{REST_AFTER:g} s after the break: median of {REST_STEPS} node steps.", "",
              "| pattern | shards | bare pybullet ms/step | node ms/step | overhead ratio | real-time factor "
-             "| pile at rest, share of a step | contact -> shards in world, in process ms "
+             "| same by CPU time (bare / node ms/step) | pile at rest, share of a step "
+             "| contact -> shards in world, in process ms "
              "| shard_poses delivered (asked 60 Hz) | contact -> shards in world, two processes, forecast ms "
              "| same, forecast off ms |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for radials, concentrics, shards, bare, tick, dt, rate, latency, swap_s, rest, _, plain, _ in rows:
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for radials, concentrics, shards, bare, tick, dt, rate, latency, swap_s, rest, _, plain, _, cpu in rows:
         lines.append(f"| {radials} x {concentrics} | {shards} | {1000 * bare:.2f} | {1000 * tick:.2f} | "
-                     f"{tick / bare:.3f} | {dt / tick:.2f} | {100 * rest / dt:.1f} % | {1000 * swap_s:.0f} | "
+                     f"{tick / bare:.3f} | {dt / tick:.2f} | {dt / cpu[1]:.2f} ({1000 * cpu[0]:.2f} / "
+                     f"{1000 * cpu[1]:.2f}) | {100 * rest / dt:.1f} % | {1000 * swap_s:.0f} | "
                      f"{rate:.1f} Hz | {1000 * latency:.0f} | {1000 * plain:.0f} |")
     for label, column in (("forecast (pre-fracture)", 10), ("forecast off", 12)) if rows and args.processes == "on" \
             else ():
@@ -481,10 +490,11 @@ def main() -> int:
     if args.latency_passes > 0:
         lines += latency_lines(timed, args.latency_passes, args.lead, modes)
     if args.tempered > 0:
-        n, fracture_s, swap_s, dt, ticks, windows = tempered(args.tempered)
+        n, fracture_s, swap_s, dt, ticks, windows, cpu_step = tempered(args.tempered)
         print(f"[bench] tempered 1 m^2, N50 = 40: {n} fragments, fracture {1000 * fracture_s:.0f} ms, swap "
               f"{1000 * swap_s:.0f} ms; node step median {1000 * statistics.median(ticks):.1f} ms = real-time factor "
-              f"{dt / statistics.median(ticks):.2f} over {args.tempered:g} s; mean {dt * len(ticks) / sum(ticks):.2f}; "
+              f"{dt / statistics.median(ticks):.2f} over {args.tempered:g} s (by CPU time {dt / cpu_step:.2f}); "
+              f"mean {dt * len(ticks) / sum(ticks):.2f}; "
               "per 0.25 s: " + " ".join(f"{dt / w:.2f}" for w in windows), flush=True)
         lines += ["", "| tempered pane | fragments | fracture ms | swap ms | real-time factor (median step) "
                   "| real-time factor (mean) | worst 0.25 s window |", "|---|---|---|---|---|---|---|",
