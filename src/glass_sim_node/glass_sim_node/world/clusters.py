@@ -286,8 +286,9 @@ class Clusters:
         js = js[~excluded]
         if not len(js):
             return js
-        quat = np.array([p.getBasePositionAndOrientation(s.bodies[j], physicsClientId=c)[1] for j in js.tolist()])
-        vel = [p.getBaseVelocity(s.bodies[j], physicsClientId=c) for j in js.tolist()]
+        get_pose, get_velocity = p.getBasePositionAndOrientation, p.getBaseVelocity    # positional client: cheaper
+        quat = np.array([get_pose(s.bodies[j], c)[1] for j in js.tolist()])
+        vel = [get_velocity(s.bodies[j], c) for j in js.tolist()]
         v = np.array([x[0] for x in vel])
         w = np.array([x[1] for x in vel])
         rot = quaternion_matrix(quat).reshape(-1, 3, 3)
@@ -327,7 +328,8 @@ class Clusters:
     def _freeze_calm(self, s: _ClusteredShards, span: float) -> None:
         """Fragments and clumps calm for FREEZE_AFTER s (or sent to rest by the world) join a new static pile."""
         p, c = pybullet, self.client
-        states = [p.getBasePositionAndOrientation(b, physicsClientId=c) for b in s.bodies]
+        get = p.getBasePositionAndOrientation
+        states = [get(b, c) for b in s.bodies]
         pos = np.array([st[0] for st in states])
         quat = np.array([st[1] for st in states])
         lin = np.linalg.norm(pos - s.check_pos, axis=1) / span
