@@ -2,12 +2,13 @@
 dies once it has answered."""
 
 from glass_fracture_msgs_py.msg import ContactEvent, ShardArray
+from std_srvs.srv import Trigger
 
 from glass_fracture_node.launching import stop
 from glass_fracture_node.node import SHARDS_QOS
 
 import test_sim_process
-from rosutil import spin_until
+from rosutil import call, spin_until
 from simutil import scene_dict
 from test_sim_process import wait_subscribed
 
@@ -16,6 +17,11 @@ rig = test_sim_process.rig            # the fixture: both nodes as processes, a 
 #: the ball 1.8 s of flight from the pane (18 m at 10 m/s, lobbed to arrive at its height), inside the sim's 2 s
 #: forecast horizon: time for the forecast's answer in real time on a busy machine
 FAR = {"impactors.0.pose": {"position": [0.02, -18.0, 1.01]}, "impactors.0.velocity": [0, 10, 8.83]}
+#: real time: 3.5 s of flight (35 m, lobbed) inside a 4 s horizon. A request sent before the sim has discovered the
+#: service is lost and sent again a second later; on a loaded machine that and the answer took more than 1.8 s
+FARTHER = {"impactors.0.pose": {"position": [0.02, -35.0, 1.01]}, "impactors.0.velocity": [0, 10, 17.17],
+           "world.duration": 3.9}
+HORIZON = "forecast_horizon:=4.0"
 
 
 
@@ -49,7 +55,7 @@ def test_a_forecast_swap_in_lockstep_and_its_contact_answered_once_on_shards(rig
 
 def test_a_fracture_node_that_dies_after_the_forecast_does_not_break_the_sim(rig):
     rig.fracture()
-    rig.sim(scene_dict(**{**FAR, "world.duration": 2.2}), "start_paused:=true", "real_time:=true")
+    rig.sim(scene_dict(**FARTHER), "start_paused:=true", "real_time:=true", HORIZON)
     wait_subscribed(rig, "/contacts", 1)
     assert spin_until(rig.executor, lambda: any(n == "/fracture" for n, _ in rig.node.get_service_names_and_types()),
                       60)
@@ -71,16 +77,22 @@ def test_a_parameter_set_after_the_forecast_voids_it_and_the_contact_gets_the_ne
 
     _, shards = _listen(rig)
     rig.fracture()
-    rig.sim(scene_dict(**{**FAR, "world.duration": 2.2}), "start_paused:=true", "real_time:=true")
+    rig.sim(scene_dict(**FARTHER), "start_paused:=true", "real_time:=true", HORIZON)
     wait_subscribed(rig, "/contacts", 1)
     setter = rig.node.create_client(SetParameters, "/fracture_node/set_parameters")
     assert setter.wait_for_service(timeout_sec=60)
     rig.resume()
     rig.wait_event("forecast_answered")
+    # paused between the answer and the contact, so that a loaded machine cannot let the ball arrive first: the
+    # parameter event reaches the sim while it waits, and its next step voids the forecast
+    pause = rig.node.create_client(Trigger, "/glass_sim_node/pause")
+    assert call(rig.executor, pause, Trigger.Request(), timeout=60).success
     assert not any(e["event"] == "contact" for e in rig.events)
     value = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=7)
     future = setter.call_async(SetParameters.Request(parameters=[ParameterMsg(name="radials", value=value)]))
     assert spin_until(rig.executor, future.done, 30) and future.result().results[0].successful
+    spin_until(rig.executor, lambda: False, 1.0)                # the parameter event's way to the sim
+    rig.resume()
     void = rig.wait_event("forecast_void")[0]
     assert "parameters of /fracture_node changed" in void["reason"]
     swap = rig.wait_event("swap", timeout=30)[0]
