@@ -170,7 +170,8 @@ def overhead(radials: int, concentrics: int, sim_seconds: float):
         broke = contact.time
         while world.time < broke + REST_AFTER:
             node.tick()
-        cpu = (statistics.median(bare_cpu), statistics.median(tick_cpu))
+        # medians of single steps by CPU time, and the mean wall step: the window's own sim time over wall time
+        cpu = (statistics.median(bare_cpu), statistics.median(tick_cpu), statistics.fmean(tick))
         rest = []
         for _ in range(REST_STEPS):
             node_step()
@@ -446,7 +447,8 @@ def main() -> int:
                           f"not about {count}: run --find-windows and update ISSUE_WINDOWS", flush=True)
             print(f"[bench] {radials} x {concentrics}: {shards} shards, bare {1000 * bare:.2f} ms/step, "
                   f"node {1000 * tick:.2f} ms/step, ratio {tick / bare:.3f}, real-time factor {dt / tick:.2f} (by CPU "
-                  f"time: bare {1000 * cpu[0]:.2f}, node {1000 * cpu[1]:.2f} ms/step, {dt / cpu[1]:.2f}), "
+                  f"time: bare {1000 * cpu[0]:.2f}, node {1000 * cpu[1]:.2f} ms/step, {dt / cpu[1]:.2f}; "
+                  f"mean node step {1000 * cpu[2]:.2f} ms: {dt / cpu[2]:.2f}), "
                   f"contact -> shards moving (in process) {1000 * swap_s:.0f} ms ("
                   + ", ".join(f"{k} {1000 * v:.0f}" for k, v in parts.items()) + " ms), "
                   f"pile at {REST_AFTER:g} s {1000 * rest:.2f} ms/step = {100 * rest / dt:.1f} % of a step "
@@ -472,15 +474,15 @@ def main() -> int:
              "medians over single steps taken in ABBA order (bare, node, node, bare, ...); the pile "
              f"{REST_AFTER:g} s after the break: median of {REST_STEPS} node steps.", "",
              "| pattern | shards | bare pybullet ms/step | node ms/step | overhead ratio | real-time factor "
-             "| same by CPU time (bare / node ms/step) | pile at rest, share of a step "
+             "| same by CPU time (bare / node ms/step) | real-time factor, mean wall step | pile at rest, share of a step "
              "| contact -> shards in world, in process ms "
              "| shard_poses delivered (asked 60 Hz) | contact -> shards in world, two processes, forecast ms "
              "| same, forecast off ms |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for radials, concentrics, shards, bare, tick, dt, rate, latency, swap_s, rest, _, plain, _, cpu in rows:
         lines.append(f"| {radials} x {concentrics} | {shards} | {1000 * bare:.2f} | {1000 * tick:.2f} | "
                      f"{tick / bare:.3f} | {dt / tick:.2f} | {dt / cpu[1]:.2f} ({1000 * cpu[0]:.2f} / "
-                     f"{1000 * cpu[1]:.2f}) | {100 * rest / dt:.1f} % | {1000 * swap_s:.0f} | "
+                     f"{1000 * cpu[1]:.2f}) | {dt / cpu[2]:.2f} | {100 * rest / dt:.1f} % | {1000 * swap_s:.0f} | "
                      f"{rate:.1f} Hz | {1000 * latency:.0f} | {1000 * plain:.0f} |")
     for label, column in (("forecast (pre-fracture)", 10), ("forecast off", 12)) if rows and args.processes == "on" \
             else ():
