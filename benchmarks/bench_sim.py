@@ -474,7 +474,8 @@ def main() -> int:
              "medians over single steps taken in ABBA order (bare, node, node, bare, ...); the pile "
              f"{REST_AFTER:g} s after the break: median of {REST_STEPS} node steps.", "",
              "| pattern | shards | bare pybullet ms/step | node ms/step | overhead ratio | real-time factor "
-             "| same by CPU time (bare / node ms/step) | real-time factor, mean wall step | pile at rest, share of a step "
+             "| same by CPU time (bare / node ms/step) | real-time factor, mean wall step "
+             "| pile at rest, share of a step "
              "| contact -> shards in world, in process ms "
              "| shard_poses delivered (asked 60 Hz) | contact -> shards in world, two processes, forecast ms "
              "| same, forecast off ms |",
