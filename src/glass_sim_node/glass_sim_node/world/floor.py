@@ -14,13 +14,14 @@ would set it rocking). The contact takes energy, the lift gives m g d, less than
 shard moved more than 2 g dt^2 into the ground in the step.
 
 Only shards that may reach the ground are read: one broadphase query (``getOverlappingObjects``) names the bodies
-whose bounds come within FLOOR_SLACK of it (the ground plane, resting and static bodies are dropped from it). Bullet
+whose bounds come near it (the ground plane, resting and static bodies are dropped from them). Bullet
 computes those bounds at the start of a step over the body's unconstrained motion through it (the pose it starts
 at and the one gravity and its velocity take it to), so a contact that pushes a body down in the step can carry it
 beyond them, by its velocity change from contacts times dt (and split impulse by a share of a penetration); the
-query reaches SLACK_SPEED dt, at least FLOOR_SLACK, above the ground (a measured worst over the 1,202-shard window
-at 240 Hz: 7 mm, 1.7 m/s). ``tests/test_floor.py`` checks the query against reading every
-awake shard, step by step.
+query reaches SLACK_SPEED dt, at least FLOOR_SLACK, above the ground. Measured over the 1,202-shard window at 240 Hz:
+a query reaching only to the margin missed shards up to 7 mm deep; one reaching 1 cm missed 2 of the 220,000 shard
+steps within 1 cm of the ground, one reaching 2 cm none. ``tests/test_floor.py`` checks the query against reading
+every awake shard, step by step.
 """
 
 from __future__ import annotations
@@ -35,8 +36,8 @@ from .swap import SHARD_MARGIN
 #: m: how deep a hull vertex may lie below the ground at the end of a step (the shards' collision margin: Bullet's
 #: surface lies this far outside the hull, so a vertex at -FLOOR_MARGIN is a penetration of twice the margin)
 FLOOR_MARGIN = SHARD_MARGIN
-#: m/s, m: the broadphase query reaches SLACK_SPEED dt, at least FLOOR_SLACK, above the ground (module doc): a
-#: downward velocity change from contacts in one step six times the worst measured
+#: m/s, m: the broadphase query reaches SLACK_SPEED dt, at least FLOOR_SLACK, above the ground (module doc): twice
+#: the reach that missed nothing in the measurement
 SLACK_SPEED, FLOOR_SLACK = 10.0, 0.04
 #: m: the query's horizontal and lower extent (the world's bounds)
 WORLD_EXTENT = 1e6
