@@ -66,6 +66,14 @@ class Floor:
         cache[key] = (s.hulls, len(s.hulls), vertices, owner, starts, reach, friction)
         return vertices, owner, starts, reach, friction
 
+    def _hull_counts(self, s, starts: np.ndarray, total: int) -> np.ndarray:
+        """(n,) int: how many hull vertices each body of a shard set has (cached with :meth:`_packed_hulls`)."""
+        cache = self.__dict__.setdefault("_count_cache", {})
+        hit = cache.get(id(s))
+        if hit is None or hit[0] is not starts:
+            hit = cache[id(s)] = (starts, np.diff(np.append(starts, total)))
+        return hit[1]
+
     def _body_array(self, s) -> np.ndarray:
         """(n,) int: the bodies of a shard set as an array, cached per body list (a clustered pane's changes)."""
         cache = self.__dict__.setdefault("_body_arrays", {})
@@ -129,8 +137,8 @@ class Floor:
             states = [st for st, k in zip(states, keep.tolist()) if k]
             quats = np.array([st[1] for st in states])
             # the hull vertices of these shards only, and their heights above the ground (m)
-            counts = np.diff(np.r_[starts, len(vertices)])[index]
-            first = np.r_[0, np.cumsum(counts)[:-1]]
+            counts = self._hull_counts(s, starts, len(vertices))[index]
+            first = np.cumsum(counts) - counts
             owner = np.repeat(np.arange(len(index)), counts)
             verts = vertices[np.repeat(starts[index] - first, counts) + np.arange(int(counts.sum()))]
             z = np.einsum("kj,kj->k", verts, _z_rows(quats)[owner]) + height[owner] - ground
@@ -148,7 +156,7 @@ class Floor:
             np.add.at(sums, owner[under], verts[under])
             local = sums[deep] / np.bincount(owner[under], minlength=len(index))[deep, None]
             quats = quats[deep]
-            rot = quaternion_matrix(quats).reshape(-1, 3, 3)
+            rot = _rotations(quats)
             inverse = np.einsum("nij,nj,nkj->nik", rot, 1.0 / np.asarray(s.moments, float)[rows], rot)
             bodies = [s.bodies[i] for i in rows.tolist()]
             lin, ang = zip(*(p.getBaseVelocity(b, c) for b in bodies))
@@ -160,6 +168,14 @@ class Floor:
                 p.resetBaseVelocity(body, v, w, physicsClientId=c)
             lifted += len(deep)
         return lifted
+
+
+def _rotations(quats: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) rotation matrices of unit quaternions (n, 4) xyzw."""
+    x, y, z, w = quats.T
+    return np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+                     2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+                     2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=1).reshape(-1, 3, 3)
 
 
 def _z_rows(quats: np.ndarray) -> np.ndarray:
