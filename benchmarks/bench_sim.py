@@ -70,6 +70,8 @@ ISSUE_WINDOWS = {300: ((9, 5), 1.0), 1200: ((33, 16), 0.3)}
 WINDOW_DRIFT = 0.10
 #: share of a step the pile may take REST_AFTER s after the break (the issue's target)
 PILE_TARGET = 0.10
+#: m/s: a shard of the pile faster than this counts as moving in the pile's figures
+PILE_MOVING = 0.1
 sys.path.insert(0, str(ROOT / "benchmarks"))
 from bench_fracture import machine  # noqa: E402
 
@@ -171,13 +173,20 @@ def overhead(radials: int, concentrics: int, sim_seconds: float):
         for _ in range(REST_STEPS):
             node_step()
             rest.append(tick.pop())
-        resting = len(world.resting) / max(1, report.shards)
         return (report.shards, statistics.median(bare), statistics.median(tick), swap_s, world.dt,
-                statistics.median(rest), resting, parts)
+                statistics.median(rest), pile_state(world), parts)
     finally:
         node.world.close()
         node.destroy_node()
         context.try_shutdown()
+
+
+def pile_state(world) -> tuple[int, int, int]:
+    """(resting, awake, moving faster than PILE_MOVING) shards of the world's shard sets."""
+    bodies = [b for s in world.shard_sets for b in s.bodies]
+    speeds = np.linalg.norm(world.body_velocities(bodies)[0], axis=1)
+    resting = sum(b in world.resting for b in bodies)
+    return resting, len(bodies) - resting, int(np.count_nonzero(speeds > PILE_MOVING))
 
 
 def delivered(radials: int, concentrics: int, domain: int, tmp: pathlib.Path, seconds: float = 3.0,
@@ -443,7 +452,8 @@ def main() -> int:
                   f"contact -> shards moving (in process) {1000 * swap_s:.0f} ms ("
                   + ", ".join(f"{k} {1000 * v:.0f}" for k, v in parts.items()) + " ms), "
                   f"pile at {REST_AFTER:g} s {1000 * rest:.2f} ms/step = {100 * rest / dt:.1f} % of a step "
-                  f"({100 * resting:.0f} % resting)", flush=True)
+                  f"({resting[0]} resting, {resting[1]} awake, {resting[2]} faster than {PILE_MOVING:g} m/s)",
+                  flush=True)
             runs = {True: (float("nan"), float("nan"), {}), False: (float("nan"), float("nan"), {})}
             for forecast in ((True, False) if args.processes == "on" else ()):
                 rate, latency, _, stages, fracture, parked = delivered(radials, concentrics, domain, pathlib.Path(tmp),
@@ -456,7 +466,7 @@ def main() -> int:
                       f"{1000 * fracture:.0f} ms; {parked} bodies parked ahead)", flush=True)
             rate, latency, stages = runs[True]
             rows.append((radials, concentrics, shards, bare, tick, dt, rate, latency, swap_s, rest, stages,
-                         runs[False][1], runs[False][2]))
+                         runs[False][1], runs[False][2], resting))
         if args.latency_passes > 0:
             timed = latencies(latency_patterns, domain, pathlib.Path(tmp), args.lead, args.latency_passes, modes)
     lines = [] if not rows else [
@@ -465,14 +475,19 @@ def main() -> int:
              "medians over single steps taken in ABBA order (bare, node, node, bare, ...); the pile "
              f"{REST_AFTER:g} s after the break: median of {REST_STEPS} node steps.", "",
              "| pattern | shards | bare pybullet ms/step | node ms/step | overhead ratio | real-time factor "
-             "| pile at rest, share of a step | contact -> shards in world, in process ms "
+             "| pile at rest, share of a step | pile: resting / awake / faster than {PILE_MOVING:g} m/s "
+             "| contact -> shards in world, in process ms "
              "| shard_poses delivered (asked 60 Hz) | contact -> shards in world, two processes, forecast ms "
              "| same, forecast off ms |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for radials, concentrics, shards, bare, tick, dt, rate, latency, swap_s, rest, _, plain, _ in rows:
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    skipped = "skipped (--processes off)"
+    for radials, concentrics, shards, bare, tick, dt, rate, latency, swap_s, rest, _, plain, _, pile in rows:
+        two = ((f"{rate:.1f} Hz", f"{1000 * latency:.0f}", f"{1000 * plain:.0f}") if args.processes == "on"
+               else (skipped,) * 3)
         lines.append(f"| {radials} x {concentrics} | {shards} | {1000 * bare:.2f} | {1000 * tick:.2f} | "
-                     f"{tick / bare:.3f} | {dt / tick:.2f} | {100 * rest / dt:.1f} % | {1000 * swap_s:.0f} | "
-                     f"{rate:.1f} Hz | {1000 * latency:.0f} | {1000 * plain:.0f} |")
+                     f"{tick / bare:.3f} | {dt / tick:.2f} | {100 * rest / dt:.1f} % | "
+                     f"{pile[0]} / {pile[1]} / {pile[2]} | "
+                     f"{1000 * swap_s:.0f} | " + " | ".join(two) + " |")
     for label, column in (("forecast (pre-fracture)", 10), ("forecast off", 12)) if rows and args.processes == "on" \
             else ():
         lines += ["", f"Two processes, {label}, contact -> shards moving, per stage (ms): "

@@ -7,16 +7,19 @@ import pybullet
 
 from .swap import SHARD_MARGIN
 
-#: A shard slower on average than these for SLEEP_AFTER s comes to rest (m/s, rad/s, s); checked every
-#: SLEEP_CHECK steps from its displacement since the last check. 0.3 s: by 2 s after the demo's break 400 of its
-#: 666 shards rest instead of 270 (0.35 s once let a shard rest 3 mm in the floor: one pinned under a resting
-#: shard, which now wakes). A shard tied into a laminated sheet waits SHEET_SLEEP_AFTER: resting, it is static
+#: A shard whose every point moves slower on average than SLEEP_LINEAR (its centre, and its farthest hull vertex
+#: about it) for SLEEP_AFTER s comes to rest (m/s, s); checked every SLEEP_CHECK steps from its displacement since
+#: the last check. (A fixed angular bound of 0.2 rad/s kept four in ten of a settling pile's calm shards awake:
+#: a 3 cm shard rocking at 0.3 rad/s moves its edge 1 cm/s, a 3 mm chip turning at 3 rad/s its corners 1 cm/s.)
+#: 0.3 s: by 2 s after the demo's break 446 of its 666 shards rest (400 with the angular bound, 270 at 0.35 s;
+#: 0.35 s once let a shard rest 3 mm in the floor: one pinned under a resting shard, which now wakes).
+#: A shard tied into a laminated sheet waits SHEET_SLEEP_AFTER: resting, it is static
 #: and its joints pull on an anchor that cannot give (at 0.3 s a framed windshield tore a joint in 0.5 s).
-SLEEP_LINEAR, SLEEP_ANGULAR, SLEEP_AFTER, SLEEP_CHECK = 0.02, 0.2, 0.3, 12
+SLEEP_LINEAR, SLEEP_AFTER, SLEEP_CHECK = 0.02, 0.3, 12
 SHEET_SLEEP_AFTER = 0.5
 #: Bullet collision filter groups: moving bodies (Bullet's default group) and resting shards
 MOVING_GROUP, RESTING_GROUP = 1, 4
-#: m/s: a resting shard touched by a body faster than this moves again
+#: m/s: a resting shard that a touching body could set moving faster than this (by momentum) moves again
 WAKE_SPEED = 0.05
 #: m: a shard deeper than this in anything it touches is not sent to sleep (twice the collision margin)
 SLEEP_DEPTH = 2 * SHARD_MARGIN
@@ -94,11 +97,23 @@ class Rest:
             mixed = a_rests != b_rests
             still = np.where(a_rests, a, b)[mixed]
             other = np.where(a_rests, b, a)[mixed]
-            speeds = {o: float(np.linalg.norm(p.getBaseVelocity(int(o), physicsClientId=c)[0])) for o in set(other)}
-            # struck, or holding an awake body inside it: static, a resting shard would press a shard under it
+            # struck: the most a body of mass m_o at speed v_o can give a resting shard of mass m_s in a
+            # collision, 2 m_o v_o / (m_o + m_s) (an elastic one; momentum conservation, e.g. Goldstein, Classical
+            # Mechanics, 3rd ed., 2002, sec. 3.10), exceeds WAKE_SPEED: a gram's chip skittering at a few m/s
+            # over a pile no longer wakes every 30 g shard it touches (it bounces off them as off the floor)
+            kicks = {}
+            for o in set(other.tolist()):
+                speed = float(np.linalg.norm(p.getBaseVelocity(int(o), physicsClientId=c)[0]))
+                kicks[o] = (speed, float(p.getDynamicsInfo(int(o), -1, physicsClientId=c)[0]))
+            speed = np.array([kicks[o][0] for o in other.tolist()])
+            mass_o = np.array([kicks[o][1] for o in other.tolist()])
+            mass_s = np.array([resting[body][0] for body in still.tolist()])
+            # a static or keyed body (mass 0 to pybullet) moves as if of infinite mass
+            struck = np.where(mass_o > 0, 2 * mass_o * speed > WAKE_SPEED * (mass_o + mass_s), speed > WAKE_SPEED)
+            # or holding an awake body inside it: static, a resting shard would press a shard under it
             # into the floor for good (neither can give way), so it moves again and the solver parts them
             deep = distance[mixed] < -SLEEP_DEPTH
-            for body in set(still[np.array([speeds[o] > WAKE_SPEED for o in other], bool) | deep].tolist()):
+            for body in set(still[struck | deep].tolist()):
                 if body in resting:
                     self.wake(body)
         # deepest contact of each body (m, negative inside; 0 without contacts)
@@ -115,7 +130,7 @@ class Rest:
             lin = np.linalg.norm(pos - s.last_position, axis=1) / span
             ang = 2 * np.arccos(np.clip(np.abs((quat * s.last_orientation).sum(axis=1)), 0, 1)) / span
             s.last_position, s.last_orientation = pos, quat
-            slow = (lin < SLEEP_LINEAR) & (ang < SLEEP_ANGULAR)
+            slow = (lin < SLEEP_LINEAR) & (ang * self._reach(s) < SLEEP_LINEAR)
             awake_now = np.array([b not in resting for b in s.bodies], bool)
             fast += int(np.count_nonzero(awake_now & (lin > AIRBORNE_SPEED)))
             moving += len(s.bodies)
@@ -137,6 +152,18 @@ class Rest:
                     p.setCollisionFilterGroupMask(body, -1, RESTING_GROUP, MOVING_GROUP, physicsClientId=c)
                     p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_SLEEP, physicsClientId=c)
         self._airborne = fast / moving if moving else 0.0
+
+    def _reach(self, s) -> np.ndarray:
+        """m: each shard's farthest hull vertex from its centre of mass, per shard set (cached per hull list)."""
+        cache = self.__dict__.setdefault("_reach_cache", {})
+        hit = cache.get(id(s))
+        if hit is not None and hit[0] is s.hulls and len(hit[1]) == len(s.bodies):
+            return hit[1]
+        reach = np.array([float(np.linalg.norm(h, axis=1).max()) if len(h) else 0.0 for h in s.hulls])
+        if len(reach) != len(s.bodies):          # no hulls to read: a generous 5 cm
+            reach = np.full(len(s.bodies), 0.05)
+        cache[id(s)] = (s.hulls, reach)
+        return reach
 
     def wake(self, body: int) -> None:
         """A resting shard moves again (mass and inertia restored, at rest)."""
