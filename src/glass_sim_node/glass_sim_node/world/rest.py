@@ -5,8 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pybullet
 
-from .swap import SHARD_MARGIN
-
 #: A shard whose every point moves slower on average than SLEEP_LINEAR (its centre, and its farthest hull vertex
 #: about it) for SLEEP_AFTER s comes to rest (m/s, s); checked every SLEEP_CHECK steps from its displacement since
 #: the last check. (A fixed angular bound of 0.2 rad/s kept four in ten of a settling pile's calm shards awake:
@@ -21,8 +19,12 @@ SHEET_SLEEP_AFTER = 0.5
 MOVING_GROUP, RESTING_GROUP = 1, 4
 #: m/s: a resting shard that a touching body could set moving faster than this (by momentum) moves again
 WAKE_SPEED = 0.05
-#: m: a shard deeper than this in anything it touches is not sent to sleep (twice the collision margin)
-SLEEP_DEPTH = 2 * SHARD_MARGIN
+#: m: a shard deeper than this in anything it touches is not sent to sleep, and a resting shard with an awake body
+#: this deep inside it moves again. Bullet leaves the contacts of a settled pile a few tenths of a millimetre deep
+#: (the calm shards of the demo's pile by 2 s after the break: median 0.62 mm, a quarter under 0.39 mm): at twice
+#: the collision margin (0.2 mm) the gate kept 211 calm shards of its 666 awake, and their islands cost the step.
+#: 0.8 mm keeps a resting shard's overlap under the 1 mm the pile's tests allow.
+SLEEP_DEPTH = 8e-4
 #: awake shards up to which the contacts of a few bodies are asked body by body: pybullet builds a tuple for
 #: every contact point it returns, and a pile keeps the last points of its resting shards (static against
 #: static, no longer updated) in the world's list; while many shards move, one query for all is cheaper (each
