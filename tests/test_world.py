@@ -419,3 +419,68 @@ def test_a_pane_falls_at_the_tight_contact_threshold_and_lands_at_bullets_own():
     tight = [t for t, value in steps if value == CONTACT_BREAKING]
     assert tight and min(tight) < 0.1 and max(tight) < 1.5       # from the first checks of the fall to the landing
     assert steps[-1][1] == BULLET_BREAKING
+
+
+@pytest.mark.parametrize("heavy_striker", [False, True])
+def test_a_resting_shard_wakes_only_when_a_strike_could_set_it_moving(heavy_striker):
+    """A resting shard wakes when the body touching it could give it more than WAKE_SPEED (an elastic collision
+    gives at most 2 m_o v_o / (m_o + m_s)): the lightest shard sliding over the heaviest at 1.5 WAKE_SPEED leaves it
+    at rest, the heaviest sliding under the lightest wakes it. Weightless, the shards rest where they broke."""
+    import pybullet
+    from glass_sim_node.world.rest import SLEEP_AFTER, SLEEP_CHECK, WAKE_SPEED
+    world = make_world(scene_dict(**{"world.gravity": [0, 0, 0]}))
+    c = run_until_contact(world)
+    shards = shards_for(c, falloff=0.0)
+    world.swap(c, shards)
+    s = world.shard_sets[0]
+    while world.time < c.time + SLEEP_AFTER + 3 * SLEEP_CHECK * world.dt:
+        world.step()
+    masses = np.where([b in world.resting for b in s.bodies], np.asarray(s.masses), np.nan)
+    light, heavy = s.bodies[int(np.nanargmin(masses))], s.bodies[int(np.nanargmax(masses))]
+    assert np.nanmax(masses) > 20 * np.nanmin(masses)
+    target, striker = (light, heavy) if heavy_striker else (heavy, light)
+    world.wake(striker)
+    normal = world.panes[0].rotation[:, 2]
+    base, _ = world.body_poses([heavy])
+    _, quat = world.body_poses([light])
+    pose = ((base[0] + (H - 0.0001) * normal).tolist(), quat[0].tolist())     # on the heavy one's face
+    pybullet.resetBasePositionAndOrientation(light, *pose, physicsClientId=world.client)
+    if light in world.rest_pose:
+        world.rest_pose[light] = pose
+    # the striker slides along the other's face at 1.5 WAKE_SPEED (weightless: no friction holds it back)
+    along = world.panes[0].rotation[:, 0]
+    pybullet.resetBaseVelocity(striker, (1.5 * WAKE_SPEED * along).tolist(), [0, 0, 0], physicsClientId=world.client)
+    touched = False
+    for _ in range(2 * SLEEP_CHECK):
+        world.step()
+        touched |= bool(pybullet.getContactPoints(bodyA=striker, bodyB=target, physicsClientId=world.client))
+    assert touched
+    assert (target in world.resting) != heavy_striker
+
+
+@pytest.mark.parametrize("tip_share", [0.5, 2.0])
+def test_a_shard_turning_slowly_at_its_edge_comes_to_rest(tip_share):
+    """Calm is judged by the speed of a shard's farthest hull point: a small shard turning about its normal with
+    its corners at half SLEEP_LINEAR rests after SLEEP_AFTER (though it turns faster than 0.2 rad/s), at twice
+    SLEEP_LINEAR it does not. Weightless."""
+    import pybullet
+    from glass_sim_node.world.rest import SLEEP_AFTER, SLEEP_CHECK, SLEEP_LINEAR
+    world = make_world(scene_dict(**{"world.gravity": [0, 0, 0]}))
+    c = run_until_contact(world)
+    world.swap(c, shards_for(c, falloff=0.0))
+    s = world.shard_sets[0]
+    while world.time < c.time + SLEEP_AFTER + 3 * SLEEP_CHECK * world.dt:
+        world.step()
+    reach = np.array([np.linalg.norm(h, axis=1).max() for h in s.hulls])
+    free = [i for i, b in enumerate(s.bodies) if b in world.resting and reach[i] < 0.04]
+    i = max(free, key=lambda k: reach[k])
+    body = s.bodies[i]
+    spin = tip_share * SLEEP_LINEAR / reach[i]
+    assert spin > 0.2 or tip_share > 1
+    world.wake(body)
+    normal = world.panes[0].rotation[:, 2]
+    for _ in range(int((SLEEP_AFTER + 3 * SLEEP_CHECK * world.dt) / world.dt)):
+        if body not in world.resting:       # held turning (weightless, nothing slows it but its neighbours)
+            pybullet.resetBaseVelocity(body, [0, 0, 0], (spin * normal).tolist(), physicsClientId=world.client)
+        world.step()
+    assert (body in world.resting) == (tip_share < 1)
