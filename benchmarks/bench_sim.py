@@ -6,8 +6,9 @@
    /clock, shard_poses at 60 Hz), alternating step by step over the same falling shards; the ratio is
    the node's overhead (target <= 1.10), and dt / step time the real-time factor (targets >= 1.0 at
    300 shards, >= 0.3 at 1,200: the windows of ISSUE_WINDOWS, each over the first 2 s after the break, the
-   fall and the landing). Then the pile 2 s after the break: one node step's cost as a share of dt (target
-   <= 10 %). The in-process latency is fracture (with the convex pieces) plus swap. The reference patterns
+   fall and the landing). Then the pile 2 s after the break, in a world of its own stepped by the node alone: one
+   node step's cost as a share of dt (target <= 10 %), and how many shards rest, are awake, and move faster than
+   0.1 m/s. The in-process latency is fracture (with the convex pieces) plus swap. The reference patterns
    break the demo window into 666, 1,875 and some 6,000 shards (the comminution zone's chips included), so
    the issue's counts get windows of their own: the pattern of ``radials`` r and ``concentrics`` r // 2 or
    r // 2 + 1 whose shard count on the demo's contact comes nearest to the count (``--find-windows`` searches
@@ -165,16 +166,40 @@ def overhead(radials: int, concentrics: int, sim_seconds: float):
         for k in range(int(sim_seconds / world.dt) // 2):
             for step in ((bare_step, node_step) if k % 2 == 0 else (node_step, bare_step)):
                 step()
-        # the pile 2 s after the break: what one node step costs once the shards rest
-        broke = contact.time
-        while world.time < broke + REST_AFTER:
+        flight = (report.shards, statistics.median(bare), statistics.median(tick), swap_s, world.dt)
+    finally:
+        node.world.close()
+        node.destroy_node()
+        context.try_shutdown()
+    return (*flight, *pile_at_rest(radials, concentrics, library), parts)
+
+
+def pile_at_rest(radials: int, concentrics: int, library) -> tuple[float, tuple[int, int, int]]:
+    """The pile REST_AFTER s after the break, in a world of its own stepped by the node alone (the bare steps of
+    :func:`overhead` skip the world's floor guard and rest checks, so its pile is not the node's): the median
+    node step (s) over REST_STEPS steps, and :func:`pile_state` at its start."""
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=int(os.environ.get("ROS_DOMAIN_ID", "57")))
+    node = SimNode(context=context, parameter_overrides=[
+        Parameter("scene", value=str(ROOT / "config" / "scenes" / "demo.yaml")),
+        Parameter("marker_rate", value=0.0)])
+    world = node.world
+    try:
+        while not (contacts := world.step()):
+            pass
+        contact = contacts[0]
+        msg = fracture_contact(contact_to_msg(contact, int(contact.index) + 1, 7),
+                               {"radials": radials, "concentrics": concentrics}, library)
+        world.swap(contact, shard_set_from_msg(msg))
+        while world.time < contact.time + REST_AFTER:
             node.tick()
+        state = pile_state(world)
         rest = []
         for _ in range(REST_STEPS):
-            node_step()
-            rest.append(tick.pop())
-        return (report.shards, statistics.median(bare), statistics.median(tick), swap_s, world.dt,
-                statistics.median(rest), pile_state(world), parts)
+            t = time.perf_counter()
+            node.tick()
+            rest.append(time.perf_counter() - t)
+        return statistics.median(rest), state
     finally:
         node.world.close()
         node.destroy_node()
@@ -410,6 +435,8 @@ def main() -> int:
     parser.add_argument("--latency-modes", default="all", choices=("all", "forecast", "plain"),
                         help="latency modes: all four, only those with the forecast, or only the plain path "
                              "(forecast off: a contact nobody forecast), in real time and in lockstep")
+    parser.add_argument("--pile-only", action="store_true",
+                        help="only the pile at rest of each of --patterns (no flight, latency, tempered or laminated)")
     parser.add_argument("--laminated", choices=("on", "off", "only"), default="on",
                         help="the laminated tempered pane's case (default: on, after the others)")
     args = parser.parse_args()
@@ -426,6 +453,22 @@ def main() -> int:
     latency_patterns = [tuple(int(n) for n in item.split("x")) for item in args.latency_patterns.split(",") if item]
     if args.laminated == "only":
         patterns, args.tempered, args.latency_passes = [], 0.0, 0
+    if args.pile_only:
+        library = load_materials()
+        demo = yaml.safe_load((ROOT / "config" / "scenes" / "demo.yaml").read_text())
+        dt = 1.0 / float(demo["world"]["physics_rate"])
+        lines = ["| pattern | pile at rest, share of a step | pile: resting / awake / faster than "
+                 f"{PILE_MOVING:g} m/s |", "|---|---|---|"]
+        for radials, concentrics in patterns:
+            rest, (resting, awake, moving) = pile_at_rest(radials, concentrics, library)
+            print(f"[bench] {radials} x {concentrics}: {resting + awake} shards, pile at {REST_AFTER:g} s "
+                  f"{1000 * rest:.2f} ms/step = {100 * rest / dt:.1f} % of a step ({resting} resting, {awake} awake, "
+                  f"{moving} faster than {PILE_MOVING:g} m/s)", flush=True)
+            lines.append(f"| {radials} x {concentrics} | {100 * rest / dt:.1f} % | {resting} / {awake} / {moving} |")
+        pathlib.Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        pathlib.Path(args.out).write_text("\n".join(lines) + "\n")
+        print("\n".join(lines))
+        return 0
     if args.latency_only:
         patterns, args.tempered, args.laminated = [], 0.0, "off"
     out = pathlib.Path(args.out)
