@@ -9,7 +9,7 @@ import pybullet
 #: about it) for SLEEP_AFTER s comes to rest (m/s, s); checked every SLEEP_CHECK steps from its displacement since
 #: the last check. (A fixed angular bound of 0.2 rad/s kept four in ten of a settling pile's calm shards awake:
 #: a 3 cm shard rocking at 0.3 rad/s moves its edge 1 cm/s, a 3 mm chip turning at 3 rad/s its corners 1 cm/s.)
-#: 0.3 s: by 2 s after the demo's break 446 of its 666 shards rest (400 with the angular bound, 270 at 0.35 s;
+#: 0.3 s: by 2 s after the demo's break 531 of its 666 shards rest (404 with that bound and SLEEP_DEPTH 0.2 mm;
 #: 0.35 s once let a shard rest 3 mm in the floor: one pinned under a resting shard, which now wakes).
 #: A shard tied into a laminated sheet waits SHEET_SLEEP_AFTER: resting, it is static
 #: and its joints pull on an anchor that cannot give (at 0.3 s a framed windshield tore a joint in 0.5 s).
@@ -100,8 +100,8 @@ class Rest:
             still = np.where(a_rests, a, b)[mixed]
             other = np.where(a_rests, b, a)[mixed]
             # struck: the most a body of mass m_o at speed v_o can give a resting shard of mass m_s in a
-            # collision, 2 m_o v_o / (m_o + m_s) (an elastic one; momentum conservation, e.g. Goldstein, Classical
-            # Mechanics, 3rd ed., 2002, sec. 3.10), exceeds WAKE_SPEED: a gram's chip skittering at a few m/s
+            # collision, 2 m_o v_o / (m_o + m_s) (a head-on elastic one; Landau & Lifshitz, Mechanics, 3rd ed.,
+            # 1976, sec. 17), exceeds WAKE_SPEED: a gram's chip skittering at a few m/s
             # over a pile no longer wakes every 30 g shard it touches (it bounces off them as off the floor)
             kicks = {}
             for o in set(other.tolist()):
