@@ -518,7 +518,7 @@ def main() -> int:
              "medians over single steps taken in ABBA order (bare, node, node, bare, ...); the pile "
              f"{REST_AFTER:g} s after the break: median of {REST_STEPS} node steps.", "",
              "| pattern | shards | bare pybullet ms/step | node ms/step | overhead ratio | real-time factor "
-             "| pile at rest, share of a step | pile: resting / awake / faster than {PILE_MOVING:g} m/s "
+             f"| pile at rest, share of a step | pile: resting / awake / faster than {PILE_MOVING:g} m/s "
              "| contact -> shards in world, in process ms "
              "| shard_poses delivered (asked 60 Hz) | contact -> shards in world, two processes, forecast ms "
              "| same, forecast off ms |",
