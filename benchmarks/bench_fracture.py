@@ -8,8 +8,10 @@ flat pane at about 300 and 1,300 shards (issue #10: target <= 3x the flat pane's
 as a surface with a thickness (its shards are the prisms, proven equal to the manifold3d cut by the tests), as a
 closed thin solid (prisms where it is exactly its mid-surface's offset, as this one is: core/shell.py; manifold3d
 cuts the rest), as that solid written to a float32 STL file by trimesh and read back (its offset found to
-float32's rounding: prisms whose caps are the file's own faces), and as that solid with every shard cut with
-manifold3d (as a solid that is no offset would be);
+float32's rounding: prisms whose caps are the file's own faces), as that solid with its inner face remeshed finer
+(a vertex inserted into each of its triangles: the same solid, its inner triangles found to fill the outer's
+partners, so prisms), and as that solid with every shard cut with manifold3d (as a solid that is no offset would
+be);
 and the once-slow cases of issue #6
 against ordinary patterns of their shard counts, in ABBA order (target <= 2x).
 
@@ -173,8 +175,8 @@ def curved_window(materials):
     """The curved side window's contact: the flat default contact's impactor and glass, on the cylinder.
 
     Returns (flat contact, the window as a surface with a thickness, the window as a closed thin solid, that
-    solid as a float32 STL file read back, the same solid with its offset region forgotten so that every
-    shard is cut with manifold3d).
+    solid as a float32 STL file read back, that solid with its inner face remeshed finer (:func:`remeshed_inner`),
+    the same solid with its offset region forgotten so that every shard is cut with manifold3d).
     """
     import dataclasses
     import tempfile
@@ -200,26 +202,43 @@ def curved_window(materials):
         loaded = trimesh.load(path, force="mesh", process=True)           # STL: float32, vertices merged on reading
     mid32, h32, closed32 = thin_solid(np.asarray(loaded.vertices, float), np.asarray(loaded.faces, np.int64))
     stl = CurvedPane(mid32, h32, flat.pane.material, flat.pane.framed, solid=closed32)
+    mid_r, h_r, closed_r = thin_solid(*remeshed_inner(*grown, len(surface.triangles)))
+    refined = CurvedPane(mid_r, h_r, flat.pane.material, flat.pane.framed, solid=closed_r)
     forgotten = CurvedPane(mid, h, flat.pane.material, flat.pane.framed, solid=dataclasses.replace(closed, offset=None))
     return flat, *(CurvedContact(p, point, flat.velocity[2] * normal, flat.impactor_mass, flat.impactor_radius,
-                                 seed=flat.seed, contact_id=flat.contact_id) for p in (pane, given, stl, forgotten))
+                                 seed=flat.seed, contact_id=flat.contact_id)
+                   for p in (pane, given, stl, refined, forgotten))
+
+
+def remeshed_inner(vertices, triangles, n_inner: int):
+    """A closed solid (vertices, triangles) with its inner face (its first ``n_inner`` triangles) remeshed finer:
+    a vertex inserted into each of those triangles at weights (0.5, 0.3, 0.2), the triangle split in three."""
+    import numpy as np
+
+    inner = np.asarray(triangles[:n_inner], np.int64)
+    added = len(vertices) + np.arange(n_inner)
+    points = np.einsum("k,tkj->tj", np.array([0.5, 0.3, 0.2]), vertices[inner])
+    a, b, c = inner.T
+    split = np.concatenate([np.stack(x, axis=1) for x in ((a, b, added), (b, c, added), (c, a, added))])
+    return np.vstack([vertices, points]), np.concatenate([split, triangles[n_inner:]])
 
 
 def curved_stages(repeats: int):
     """Median core time (ms) of the flat pane and the curved window per pattern, with shard counts.
 
     The flat pane, the window as a surface ("curved"), as a closed solid ("cut": prisms where it is exactly its
-    mid-surface's offset, manifold3d for the rest), as that solid from a float32 STL file ("stl") and as that
-    solid cut with manifold3d everywhere ("manifold")
+    mid-surface's offset, manifold3d for the rest), as that solid from a float32 STL file ("stl"), with its inner
+    face remeshed finer ("refined") and as that solid cut with manifold3d everywhere ("manifold")
     run in turn, so all see the same load on a shared machine; the process CPU time (``time.process_time``) is
     reported beside the wall time, as it moves less with other jobs' load.
     """
     materials = load_materials()
-    flat, curved, cut, stl, manifold = curved_window(materials)
+    flat, curved, cut, stl, refined, manifold = curved_window(materials)
     rows = {}
     for radials, concentrics in CURVED_PATTERNS:
         overrides = {"radials": radials, "concentrics": concentrics}
-        pair = (("flat", flat), ("curved", curved), ("cut", cut), ("stl", stl), ("manifold", manifold))
+        pair = (("flat", flat), ("curved", curved), ("cut", cut), ("stl", stl), ("refined", refined),
+                ("manifold", manifold))
         results = {label: run(contact, overrides) for label, contact in pair}       # warm-up
         wall = {label: [] for label, _ in pair}
         cpu = {label: [] for label, _ in pair}
@@ -233,7 +252,7 @@ def curved_stages(repeats: int):
                        {k: 1000 * v for k, v in results[label].seconds.items()},
                        1000 * statistics.median(cpu[label])) for label, _ in pair}
         rows[(radials, concentrics)] = row
-        for label in ("curved", "cut", "stl", "manifold"):
+        for label in ("curved", "cut", "stl", "refined", "manifold"):
             stages = row[label][2]
             print(f"[bench] {label} {radials} x {concentrics}: flat {row['flat'][1]} shards {row['flat'][0]:.0f} ms "
                   f"(CPU {row['flat'][3]:.0f}), {label} {row[label][1]} shards {row[label][0]:.0f} ms "
@@ -352,6 +371,7 @@ def main() -> int:
         row = curved[key]
         for label, given in (("curved", "surface (prisms)"), ("cut", "closed solid (offset found: prisms)"),
                              ("stl", "closed solid, float32 STL (offset found to rounding: prisms)"),
+                             ("refined", "closed solid, inner face remeshed finer (prisms)"),
                              ("manifold", "closed solid (manifold3d cut of every shard)")):
             lines.append(f"| {key[0]} x {key[1]} | {given} | {row['flat'][1]} | {row['flat'][0]:.0f} | "
                          f"{row[label][1]} | {row[label][0]:.0f} | {row[label][0] / row['flat'][0]:.2f} | "

@@ -358,6 +358,46 @@ def flipped_solid_of(name: str) -> tuple[np.ndarray, np.ndarray]:
     return v, np.concatenate([flip_diagonals(v, t[:inner, ::-1])[:, ::-1], t[inner:]])
 
 
+def refine_inner(vertices: np.ndarray, triangles: np.ndarray, n_inner: int, lift: float = 0.0):
+    """A closed solid whose inner face (its first ``n_inner`` triangles) is remeshed finer on its own: a matching of
+    the edges between triangles of the face's first half split at 0.4 of their length (both triangles in two), then
+    a vertex inserted at weights (0.5, 0.3, 0.2) into every third other triangle (in three). The solid is the
+    same; ``lift`` (m) moves the inserted vertices off their triangles along the normal (a remesh of a curved face:
+    another solid)."""
+    tri = np.asarray(triangles)[:n_inner].tolist()
+    edge = {}
+    for k, (a, b, c) in enumerate(tri):
+        for x, y, z in ((a, b, c), (b, c, a), (c, a, b)):
+            edge[(x, y)] = (k, z)
+    used, out, extra = set(), [], []
+    for (x, y), (i, z) in sorted(edge.items()):
+        if x > y or (y, x) not in edge:
+            continue
+        j, w = edge[(y, x)]
+        if i in used or j in used or max(i, j) >= len(tri) // 2:
+            continue
+        used |= {i, j}
+        m = len(vertices) + len(extra)
+        extra.append(vertices[x] + 0.4 * (vertices[y] - vertices[x]))
+        out += [[x, m, z], [m, y, z], [y, m, w], [m, x, w]]
+    for n, k in enumerate(k for k in range(len(tri)) if k not in used):
+        a, b, c = tri[k]
+        if n % 3:
+            out.append([a, b, c])
+            continue
+        m = len(vertices) + len(extra)
+        normal = np.cross(vertices[b] - vertices[a], vertices[c] - vertices[a])
+        extra.append(0.5 * vertices[a] + 0.3 * vertices[b] + 0.2 * vertices[c]
+                     + lift * normal / np.linalg.norm(normal))
+        out += [[a, b, m], [b, c, m], [c, a, m]]
+    return np.vstack([vertices, extra]), np.concatenate([np.array(out, np.int64), np.asarray(triangles)[n_inner:]])
+
+
+def refined_solid_of(name: str, lift: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """The closed thin solid of shape ``name`` with its inner face remeshed finer (:func:`refine_inner`)."""
+    return refine_inner(*thin_solid_of(name), len(SHAPES[name][0]().triangles), lift)
+
+
 def solid_contact(name: str, vertices: np.ndarray, triangles: np.ndarray, seed: int = 5) -> CurvedContact:
     """A contact on the closed solid of shape ``name`` (shards cut from it with manifold3d)."""
     _make, _h, material, xy, point = SHAPES[name]
@@ -397,6 +437,13 @@ def stl_results(tmp_path_factory):
 def flipped_results():
     """The same solids with their inner faces split along the quads' other diagonals (:func:`flipped_solid_of`)."""
     return solid_runs(flipped_solid_of)
+
+
+@pytest.fixture(scope="module")
+def refined_results():
+    """The same solids with their inner faces remeshed finer (:func:`refined_solid_of`): prisms where their
+    own triangles fill the partner triangles of the outer face's."""
+    return solid_runs(refined_solid_of)
 
 
 @pytest.fixture(scope="module")
@@ -454,7 +501,8 @@ def _run_capturing_cut(contact):
     return shards, captured["args"]
 
 
-@pytest.mark.parametrize("fixture", ["cut_results", "stl_results", "flipped_results", "manifold_results"])
+@pytest.mark.parametrize("fixture", ["cut_results", "stl_results", "flipped_results", "refined_results",
+                                     "manifold_results"])
 @pytest.mark.parametrize("name", list(SHAPES))
 def test_cut_shards_are_closed_manifolds_that_fill_the_solid(request, fixture, name):
     """Shards cut from a closed solid: closed oriented 2-manifolds, volumes sum to the solid's, kinds marked."""
@@ -494,7 +542,8 @@ def test_cut_shards_are_closed_manifolds_that_fill_the_solid(request, fixture, n
     assert area[shards.face_kinds == FaceKind.CRACK].sum() > 0
 
 
-@pytest.mark.parametrize("fixture", ["cut_results", "stl_results", "flipped_results", "manifold_results"])
+@pytest.mark.parametrize("fixture", ["cut_results", "stl_results", "flipped_results", "refined_results",
+                                     "manifold_results"])
 @pytest.mark.parametrize("name", ["side_window", "bottle", "lamp_globe"])
 def test_cut_shards_do_not_overlap(request, fixture, name):
     """Points sampled through the solid lie each inside exactly one shard (winding number 1 there, 0 elsewhere)."""
@@ -577,18 +626,22 @@ def test_a_solid_grown_from_a_surface_gives_it_back_with_its_offset_region():
     faces_are_the_solids(mid3, h3, rounded)
 
 
-@pytest.mark.parametrize("name, given", [(name, given) for given in ("grown", "stl") for name in SHAPES]
+@pytest.mark.parametrize("name, given", [(name, given) for given in ("grown", "stl", "refined") for name in SHAPES]
                          + [(name, "flipped") for name in ("side_window", "windshield", "bottle")]
-                         + [("side_window", "flipped stl")])
+                         + [("side_window", "flipped stl"), ("side_window", "refined lifted")])
 def test_the_prisms_used_for_a_solid_are_its_manifold3d_cut(name, given, tmp_path):
     """Where a given solid is exactly its mid-surface's offset, its shards are prisms: shard by shard what
     manifold3d cuts from it (equal volumes and centroids, an empty difference between them). The
     impact lies inside a mesh triangle (a vertex inserted there keeps the triangle's faces); the windshield's
     twisted rim walls and the globe's are cut. ``stl``: the solid as a float32 STL file, whose pairs are a thickness
-    apart only to float32's rounding: the same prisms, their caps the file's own faces."""
+    apart only to float32's rounding: the same prisms, their caps the file's own faces. ``refined``: the inner face
+    remeshed finer (the same solid): the same prisms, their bottom caps on the inner face's own finer triangles;
+    ``refined lifted``: its inserted vertices 1 um off their triangles (another solid): the shards over them cut."""
     from glass_fracture_node.core.cut import cut
     _make, _h, material, xy, point = SHAPES[name]
     v, t = flipped_solid_of(name) if "flipped" in given else thin_solid_of(name)
+    if "refined" in given:
+        v, t = refined_solid_of(name, 1e-6 if "lifted" in given else 0.0)
     if "stl" in given:
         v, t = stl_solid_of(name, tmp_path, (v, t))
     mid, h, solid = thin_solid(v, t, name)
@@ -604,7 +657,9 @@ def test_the_prisms_used_for_a_solid_are_its_manifold3d_cut(name, given, tmp_pat
     points, normals, h, cap, owner, count, rim_edge, density, solid, exact = args
     prism = np.ones(count, bool)
     prism[owner[~exact]] = False
-    if "flipped" not in given:
+    if "lifted" in given:
+        assert count // 2 <= prism.sum() < count
+    elif "flipped" not in given:
         assert prism.sum() >= count // 2
         assert prism.all() == (name in ("side_window", "bottle"))
     else:       # crossings inserted; the window's quads are flat, the windshield's gently bent, the others' more

@@ -120,6 +120,7 @@ def pair_faces(v: np.ndarray, t: np.ndarray, kinds: np.ndarray, outer: np.ndarra
     n_solid = np.int64(len(v))
     inner_keys = _keys(np.sort(t[inner], axis=1), n_solid)
     paired_tri = np.isin(_keys(np.sort(partner[face_t], axis=1), n_solid), inner_keys)
+    paired_tri |= _refined(v, t[inner], partner[face_t], paired_tri, thickness)
     quads, quad_tris = _flipped_quads(face_t, ~paired_tri, partner, inner_keys, n_solid)
     paired = np.zeros(len(o), bool)
     paired[face_t[paired_tri].ravel()] = True
@@ -194,6 +195,58 @@ def pair_faces(v: np.ndarray, t: np.ndarray, kinds: np.ndarray, outer: np.ndarra
         flat = covered & (off <= EXACT * h) & exact_v[a] & exact_v[b]
         exact[e_tri[rim][~flat]] = False
     return mid, normals, h, face_t, Offset(mid, normals, h, np.sort(face_t[exact], axis=1))
+
+
+def _refined(v: np.ndarray, inner_t: np.ndarray, partner_t: np.ndarray, paired_tri: np.ndarray,
+             thickness: float) -> np.ndarray:
+    """(K,) bool: the outer triangles whose partner triangle (``partner_t`` (K, 3) solid ids, not itself an inner
+    triangle) the inner face covers with triangles of its own, split finer (a remeshed inner face: an edge split,
+    a vertex inserted; its vertices on the partner triangle's plane within :data:`EXACT` of a thickness).
+
+    Every inner triangle that is no partner triangle is given to the partner triangle that holds its three
+    corners (in its plane, inside it); a partner triangle is covered when the areas given to it add up to its
+    own within :data:`EXACT` (the inner face's triangles do not overlap: they then fill it). The glass over it
+    is then exactly its prism (module doc): its bottom cap lies in the partner triangle, on the inner face.
+    """
+    out = np.zeros(len(partner_t), bool)
+    todo = np.nonzero(~paired_tri)[0]
+    if len(todo) == 0 or len(inner_t) == 0:
+        return out
+    n = np.int64(len(v))
+    own = np.isin(_keys(np.sort(inner_t, axis=1), n), _keys(np.sort(partner_t[paired_tri], axis=1), n))
+    loose = inner_t[~own]
+    if len(loose) == 0:
+        return out
+    corners = v[partner_t[todo]]                                          # (U, 3, 3)
+    a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
+    normal = np.cross(b - a, c - a)
+    double_area = np.linalg.norm(normal, axis=1)
+    unit = normal / np.maximum(double_area, 1e-300)[:, None]
+    # candidates: the partner triangles whose centroids are nearest each loose triangle's centroid
+    centre = corners.mean(axis=1)
+    k = min(8, len(todo))
+    _d, near = cKDTree(centre).query(v[loose].mean(axis=1), k=k)
+    near = near.reshape(len(loose), k)
+    owner = np.full(len(loose), -1, np.int64)
+    for j in range(k):
+        cand = near[:, j]
+        free = owner < 0
+        pts = v[loose]                                                    # (L, 3, 3)
+        rel = pts - a[cand][:, None]
+        off = np.abs(np.einsum("lkj,lj->lk", rel, unit[cand]))
+        inside = np.all(off <= EXACT * thickness, axis=1)
+        for i0, i1, i2 in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+            p0, p1 = corners[cand, i0], corners[cand, i1]
+            side = np.einsum("lkj,lj->lk", np.cross((p1 - p0)[:, None], pts - p0[:, None]), unit[cand])
+            inside &= np.all(side >= -EXACT * thickness * np.linalg.norm(p1 - p0, axis=1)[:, None], axis=1)
+        owner[free & inside] = cand[free & inside]
+    got = owner >= 0
+    pts = v[loose[got]]
+    area = np.linalg.norm(np.cross(pts[:, 1] - pts[:, 0], pts[:, 2] - pts[:, 0]), axis=1)
+    covered = np.bincount(owner[got], weights=area, minlength=len(todo))
+    count = np.bincount(owner[got], minlength=len(todo))
+    out[todo] = (count >= 2) & (np.abs(covered - double_area) <= EXACT * double_area)
+    return out
 
 
 def _flipped_quads(face_t: np.ndarray, unpaired: np.ndarray, partner: np.ndarray, inner_keys: np.ndarray,
