@@ -393,9 +393,13 @@ def refine_inner(vertices: np.ndarray, triangles: np.ndarray, n_inner: int, lift
     return np.vstack([vertices, extra]), np.concatenate([np.array(out, np.int64), np.asarray(triangles)[n_inner:]])
 
 
-def refined_solid_of(name: str, lift: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """The closed thin solid of shape ``name`` with its inner face remeshed finer (:func:`refine_inner`)."""
-    return refine_inner(*thin_solid_of(name), len(SHAPES[name][0]().triangles), lift)
+def refined_solid_of(name: str, lift: float = 0.0, face: str = "inner") -> tuple[np.ndarray, np.ndarray]:
+    """The closed thin solid of shape ``name`` with its inner (or outer) face remeshed finer (:func:`refine_inner`)."""
+    v, t = thin_solid_of(name)
+    n = len(SHAPES[name][0]().triangles)            # the inner face first, then the outer (:func:`thin_solid_of`)
+    if face == "outer":
+        t = np.concatenate([t[n:2 * n], t[:n], t[2 * n:]])
+    return refine_inner(v, t, n, lift)
 
 
 def solid_contact(name: str, vertices: np.ndarray, triangles: np.ndarray, seed: int = 5) -> CurvedContact:
@@ -626,7 +630,8 @@ def test_a_solid_grown_from_a_surface_gives_it_back_with_its_offset_region():
     faces_are_the_solids(mid3, h3, rounded)
 
 
-@pytest.mark.parametrize("name, given", [(name, given) for given in ("grown", "stl", "refined") for name in SHAPES]
+@pytest.mark.parametrize("name, given", [(name, given) for given in ("grown", "stl", "refined", "refined outer")
+                                         for name in SHAPES]
                          + [(name, "flipped") for name in ("side_window", "windshield", "bottle")]
                          + [("side_window", "flipped stl"), ("side_window", "refined lifted")])
 def test_the_prisms_used_for_a_solid_are_its_manifold3d_cut(name, given, tmp_path):
@@ -635,13 +640,14 @@ def test_the_prisms_used_for_a_solid_are_its_manifold3d_cut(name, given, tmp_pat
     impact lies inside a mesh triangle (a vertex inserted there keeps the triangle's faces); the windshield's
     twisted rim walls and the globe's are cut. ``stl``: the solid as a float32 STL file, whose pairs are a thickness
     apart only to float32's rounding: the same prisms, their caps the file's own faces. ``refined``: the inner face
-    remeshed finer (the same solid): the same prisms, their bottom caps on the inner face's own finer triangles;
+    remeshed finer (the same solid): the same prisms, their bottom caps on the inner face's own finer triangles (the
+    outer face remeshed: the mid-surface is paired from the inner face's vertices, the top caps on the finer ones);
     ``refined lifted``: its inserted vertices 1 um off their triangles (another solid): the shards over them cut."""
     from glass_fracture_node.core.cut import cut
     _make, _h, material, xy, point = SHAPES[name]
     v, t = flipped_solid_of(name) if "flipped" in given else thin_solid_of(name)
     if "refined" in given:
-        v, t = refined_solid_of(name, 1e-6 if "lifted" in given else 0.0)
+        v, t = refined_solid_of(name, 1e-6 if "lifted" in given else 0.0, "outer" if "outer" in given else "inner")
     if "stl" in given:
         v, t = stl_solid_of(name, tmp_path, (v, t))
     mid, h, solid = thin_solid(v, t, name)

@@ -14,7 +14,7 @@ from glass_fracture_api import shapes
 from glass_fracture_api.enums import FaceKind
 
 from .errors import FractureError
-from .shell import Offset, pair_faces
+from .shell import Offset, pair_solid
 
 #: Refuse meshes larger than this (memory and time guard).
 MAX_MESH_VERTICES = 200_000
@@ -223,7 +223,7 @@ def thin_solid(vertices: np.ndarray, triangles: np.ndarray, label: str = "pane")
     remap[used] = np.arange(len(used))
     face = Surface(v[used], remap[outer_tris])
     kinds = np.where(on_face, FaceKind.SURFACE, FaceKind.EDGE).astype(np.uint8)
-    paired = pair_faces(v, t, kinds, outer, on_face & ~outer, used, face.triangles, face.normals(), thickness)
+    paired = pair_solid(v, t, kinds, outer, on_face & ~outer, thickness)
     if paired is None:
         return (Surface(face.vertices - 0.5 * thickness * face.normals(), face.triangles), thickness,
                 PaneSolid(v, t, kinds))
