@@ -360,37 +360,40 @@ def flipped_solid_of(name: str) -> tuple[np.ndarray, np.ndarray]:
 
 def refine_inner(vertices: np.ndarray, triangles: np.ndarray, n_inner: int, lift: float = 0.0):
     """A closed solid whose inner face (its first ``n_inner`` triangles) is remeshed finer on its own: a matching of
-    the edges between triangles of the face's first half split at 0.4 of their length (both triangles in two), then
-    a vertex inserted at weights (0.5, 0.3, 0.2) into every third other triangle (in three). The solid is the
-    same; ``lift`` (m) moves the inserted vertices off their triangles along the normal (a remesh of a curved face:
-    another solid)."""
-    tri = np.asarray(triangles)[:n_inner].tolist()
+    the edges of the face's first half (to each other or to the rim wall) split at 0.4 of their length (both
+    triangles in two, the rim wall's too), then a vertex inserted at weights (0.5, 0.3, 0.2) into every third other
+    triangle of the face (in three). The solid is the same; ``lift`` (m) moves the inserted vertices off their
+    triangles along the normal (a remesh of a curved face: another solid)."""
+    tri = np.asarray(triangles).tolist()
     edge = {}
     for k, (a, b, c) in enumerate(tri):
         for x, y, z in ((a, b, c), (b, c, a), (c, a, b)):
             edge[(x, y)] = (k, z)
-    used, out, extra = set(), [], []
+    half = n_inner // 2
+    used, split, extra = set(), {}, []
     for (x, y), (i, z) in sorted(edge.items()):
-        if x > y or (y, x) not in edge:
-            continue
         j, w = edge[(y, x)]
-        if i in used or j in used or max(i, j) >= len(tri) // 2:
+        if i >= half or (half <= j < n_inner) or i in used or j in used:
             continue
         used |= {i, j}
         m = len(vertices) + len(extra)
         extra.append(vertices[x] + 0.4 * (vertices[y] - vertices[x]))
-        out += [[x, m, z], [m, y, z], [y, m, w], [m, x, w]]
-    for n, k in enumerate(k for k in range(len(tri)) if k not in used):
-        a, b, c = tri[k]
-        if n % 3:
-            out.append([a, b, c])
-            continue
-        m = len(vertices) + len(extra)
-        normal = np.cross(vertices[b] - vertices[a], vertices[c] - vertices[a])
-        extra.append(0.5 * vertices[a] + 0.3 * vertices[b] + 0.2 * vertices[c]
-                     + lift * normal / np.linalg.norm(normal))
-        out += [[a, b, m], [b, c, m], [c, a, m]]
-    return np.vstack([vertices, extra]), np.concatenate([np.array(out, np.int64), np.asarray(triangles)[n_inner:]])
+        split[i], split[j] = [[x, m, z], [m, y, z]], [[y, m, w], [m, x, w]]
+    inner, rest = [], []
+    for k, corners in enumerate(tri):
+        out = inner if k < n_inner else rest
+        if k in split:
+            out += split[k]
+        elif k >= n_inner or k % 3:
+            out.append(corners)
+        else:
+            a, b, c = corners
+            m = len(vertices) + len(extra)
+            normal = np.cross(vertices[b] - vertices[a], vertices[c] - vertices[a])
+            extra.append(0.5 * vertices[a] + 0.3 * vertices[b] + 0.2 * vertices[c]
+                         + lift * normal / np.linalg.norm(normal))
+            out += [[a, b, m], [b, c, m], [c, a, m]]
+    return np.vstack([vertices, extra]), np.array(inner + rest, np.int64)
 
 
 def refined_solid_of(name: str, lift: float = 0.0, face: str = "inner") -> tuple[np.ndarray, np.ndarray]:

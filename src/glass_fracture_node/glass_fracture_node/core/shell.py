@@ -13,6 +13,13 @@ solid whose thickness varies more is cut). Along the rim it is so only where the
 edge is one flat quad (two triangles through the four paired vertices, within :data:`EXACT` of a thickness):
 a prism's rim wall then lies in its plane.
 
+A face remeshed finer on its own (a remesher's edge splits and inserted vertices, on either face or the rim
+wall) leaves the solid what it was: a partner triangle (or rim quad) the solid lacks is still exact where the
+solid's own triangles in its plane fill it (:func:`_filled`); the prism's cap there is the partner triangle, which
+those triangles cover. Such a solid whose outer face is the finer one is paired from its inner face's vertices
+(:func:`pair_solid`). Faces remeshed independently (the two tessellations of different polyhedra, as in a CAD
+export) have no partner triangles to fill: they are cut.
+
 The cut (:mod:`.cut`) uses the prisms there and cuts only the other shards with manifold3d: the prisms are
 what manifold3d cuts from such a solid (tests prove it), found without its booleans.
 """
@@ -232,6 +239,12 @@ def pair_faces(v: np.ndarray, t: np.ndarray, kinds: np.ndarray, outer: np.ndarra
             return np.isin(_keys(np.sort(np.stack(corners, axis=1), axis=1), n_solid), wall_keys)
 
         covered = (has(oa, ob, ib) & has(oa, ib, ia)) | (has(oa, ob, ia) & has(ob, ib, ia))
+        # or a rim wall remeshed finer: its triangles in the quad's plane fill it
+        loose = ~covered & exact_v[a] & exact_v[b]
+        if loose.any():
+            walls = t[kinds == FaceKind.EDGE]
+            quads = np.stack([v[ia[loose]], v[ib[loose]], v[ob[loose]], v[oa[loose]]], axis=1)
+            covered[loose] = _filled(quads, v[walls], h)
         p0, p1, p2, p3 = v[ia], v[ib], v[ob], v[oa]
         normal = np.cross(p1 - p0, p3 - p0)
         off = np.abs(np.einsum("ij,ij->i", p2 - p0, normal)) / np.maximum(np.linalg.norm(normal, axis=1), 1e-300)
@@ -257,39 +270,45 @@ def _refined(v: np.ndarray, inner_t: np.ndarray, partner_t: np.ndarray, paired_t
         return out
     n = np.int64(len(v))
     own = np.isin(_keys(np.sort(inner_t, axis=1), n), _keys(np.sort(partner_t[paired_tri], axis=1), n))
-    loose = inner_t[~own]
-    if len(loose) == 0:
-        return out
-    corners = v[partner_t[todo]]                                          # (U, 3, 3)
-    a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
-    normal = np.cross(b - a, c - a)
-    double_area = np.linalg.norm(normal, axis=1)
-    unit = normal / np.maximum(double_area, 1e-300)[:, None]
-    # candidates: the partner triangles whose centroids are nearest each loose triangle's centroid
-    centre = corners.mean(axis=1)
-    k = min(8, len(todo))
-    _d, near = cKDTree(centre).query(v[loose].mean(axis=1), k=k)
-    near = near.reshape(len(loose), k)
-    owner = np.full(len(loose), -1, np.int64)
+    out[todo] = _filled(v[partner_t[todo]], v[inner_t[~own]], thickness)
+    return out
+
+
+def _filled(polygons: np.ndarray, pieces: np.ndarray, thickness: float) -> np.ndarray:
+    """(K,) bool: which flat convex ``polygons`` (K, n, 3), corners in order, triangles ``pieces`` (L, 3, 3) fill.
+
+    Each piece goes to a polygon that holds its three corners (in its plane and inside it, within :data:`EXACT` of
+    ``thickness`` m); a polygon is filled when at least two pieces are given to it and their areas add up to its
+    own within :data:`EXACT` (pieces of a closed oriented mesh do not overlap: they then cover it).
+    """
+    k_count = len(polygons)
+    if k_count == 0 or len(pieces) == 0:
+        return np.zeros(k_count, bool)
+    n_corners = polygons.shape[1]
+    a = polygons[:, 0]
+    fan = [np.cross(polygons[:, i] - a, polygons[:, i + 1] - a) for i in range(1, n_corners - 1)]
+    normal = np.sum(fan, axis=0)
+    double_area = np.sum([np.linalg.norm(f, axis=1) for f in fan], axis=0)
+    unit = normal / np.maximum(np.linalg.norm(normal, axis=1), 1e-300)[:, None]
+    k = min(8, k_count)
+    _d, near = cKDTree(polygons.mean(axis=1)).query(pieces.mean(axis=1), k=k)
+    near = near.reshape(len(pieces), k)
+    owner = np.full(len(pieces), -1, np.int64)
     for j in range(k):
         cand = near[:, j]
-        free = owner < 0
-        pts = v[loose]                                                    # (L, 3, 3)
-        rel = pts - a[cand][:, None]
-        off = np.abs(np.einsum("lkj,lj->lk", rel, unit[cand]))
-        inside = np.all(off <= EXACT * thickness, axis=1)
-        for i0, i1, i2 in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
-            p0, p1 = corners[cand, i0], corners[cand, i1]
-            side = np.einsum("lkj,lj->lk", np.cross((p1 - p0)[:, None], pts - p0[:, None]), unit[cand])
+        rel = pieces - a[cand][:, None]
+        inside = np.all(np.abs(np.einsum("lkj,lj->lk", rel, unit[cand])) <= EXACT * thickness, axis=1)
+        for i in range(n_corners):
+            p0, p1 = polygons[cand, i], polygons[cand, (i + 1) % n_corners]
+            side = np.einsum("lkj,lj->lk", np.cross((p1 - p0)[:, None], pieces - p0[:, None]), unit[cand])
             inside &= np.all(side >= -EXACT * thickness * np.linalg.norm(p1 - p0, axis=1)[:, None], axis=1)
-        owner[free & inside] = cand[free & inside]
+        take = (owner < 0) & inside
+        owner[take] = cand[take]
     got = owner >= 0
-    pts = v[loose[got]]
-    area = np.linalg.norm(np.cross(pts[:, 1] - pts[:, 0], pts[:, 2] - pts[:, 0]), axis=1)
-    covered = np.bincount(owner[got], weights=area, minlength=len(todo))
-    count = np.bincount(owner[got], minlength=len(todo))
-    out[todo] = (count >= 2) & (np.abs(covered - double_area) <= EXACT * double_area)
-    return out
+    area = np.linalg.norm(np.cross(pieces[got, 1] - pieces[got, 0], pieces[got, 2] - pieces[got, 0]), axis=1)
+    covered = np.bincount(owner[got], weights=area, minlength=k_count)
+    count = np.bincount(owner[got], minlength=k_count)
+    return (count >= 2) & (np.abs(covered - double_area) <= EXACT * double_area)
 
 
 def _flipped_quads(face_t: np.ndarray, unpaired: np.ndarray, partner: np.ndarray, inner_keys: np.ndarray,
