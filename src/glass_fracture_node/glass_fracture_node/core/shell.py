@@ -295,15 +295,17 @@ def _filled(polygons: np.ndarray, pieces: np.ndarray, thickness: float) -> np.nd
     near = near.reshape(len(pieces), k)
     owner = np.full(len(pieces), -1, np.int64)
     for j in range(k):
-        cand = near[:, j]
-        rel = pieces - a[cand][:, None]
+        free = np.nonzero(owner < 0)[0]
+        if len(free) == 0:
+            break
+        cand, mine = near[free, j], pieces[free]
+        rel = mine - a[cand][:, None]
         inside = np.all(np.abs(np.einsum("lkj,lj->lk", rel, unit[cand])) <= EXACT * thickness, axis=1)
         for i in range(n_corners):
             p0, p1 = polygons[cand, i], polygons[cand, (i + 1) % n_corners]
-            side = np.einsum("lkj,lj->lk", np.cross((p1 - p0)[:, None], pieces - p0[:, None]), unit[cand])
+            side = np.einsum("lkj,lj->lk", np.cross((p1 - p0)[:, None], mine - p0[:, None]), unit[cand])
             inside &= np.all(side >= -EXACT * thickness * np.linalg.norm(p1 - p0, axis=1)[:, None], axis=1)
-        take = (owner < 0) & inside
-        owner[take] = cand[take]
+        owner[free[inside]] = cand[inside]
     got = owner >= 0
     area = np.linalg.norm(np.cross(pieces[got, 1] - pieces[got, 0], pieces[got, 2] - pieces[got, 0]), axis=1)
     covered = np.bincount(owner[got], weights=area, minlength=k_count)
