@@ -13,6 +13,13 @@ solid whose thickness varies more is cut). Along the rim it is so only where the
 edge is one flat quad (two triangles through the four paired vertices, within :data:`EXACT` of a thickness):
 a prism's rim wall then lies in its plane.
 
+A face remeshed finer on its own (a remesher's edge splits and inserted vertices, on either face or the rim
+wall) leaves the solid what it was: a partner triangle (or rim quad) the solid lacks is still exact where the
+solid's own triangles in its plane fill it (:func:`_filled`); the prism's cap there is the partner triangle, which
+those triangles cover. Such a solid whose outer face is the finer one is paired from its inner face's vertices
+(:func:`pair_solid`). Faces remeshed independently (the two tessellations of different polyhedra, as in a CAD
+export) have no partner triangles to fill: they are cut.
+
 The cut (:mod:`.cut`) uses the prisms there and cuts only the other shards with manifold3d: the prisms are
 what manifold3d cuts from such a solid (tests prove it), found without its booleans.
 """
@@ -98,6 +105,49 @@ def _keys(triples: np.ndarray, n: int) -> np.ndarray:
     return (triples[:, 0] * n + triples[:, 1]) * n + triples[:, 2]
 
 
+def pair_solid(v: np.ndarray, t: np.ndarray, kinds: np.ndarray, outer: np.ndarray, inner: np.ndarray,
+               thickness: float):
+    """:func:`pair_faces` from the outer face's vertices, and where that leaves some of it inexact from the inner
+    face's (a solid whose outer face is the one remeshed finer), turned so that the normals point outwards; the
+    one whose exact triangles cover more of the mid-surface, or None if neither pairs."""
+    best, best_share = None, -1.0
+    for mine, theirs, turn in ((outer, inner, False), (inner, outer, True)):
+        tris = t[mine]
+        used = np.unique(tris)
+        remap = np.full(len(v), -1, np.int64)
+        remap[used] = np.arange(len(used))
+        face_t = remap[tris]
+        got = pair_faces(v, t, kinds, mine, theirs, used, face_t, _vertex_normals(v[used], face_t), thickness)
+        if got is None:
+            continue
+        mid, normals, h, mid_t, offset = got
+        if turn:
+            normals, mid_t = -normals, mid_t[:, ::-1]
+            offset = Offset(mid, normals, h, offset.triangles)
+        area = _areas(mid, mid_t)
+        share = float(_areas(mid, offset.triangles).sum() / area.sum()) if len(offset.triangles) else 0.0
+        if share > best_share:
+            best, best_share = (mid, normals, h, mid_t, offset), share
+        if share == 1.0:
+            break
+    return best
+
+
+def _vertex_normals(v: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Unit vertex normals of a mesh, area-weighted (as :meth:`.surface.Surface.normals`)."""
+    a, b, c = (v[t[:, k]] for k in range(3))
+    face = np.cross(b - a, c - a)
+    n = np.zeros_like(v)
+    for k in range(3):
+        np.add.at(n, t[:, k], face)
+    length = np.linalg.norm(n, axis=1)
+    return n / np.where(length > 0, length, 1.0)[:, None]
+
+
+def _areas(v: np.ndarray, t: np.ndarray) -> np.ndarray:
+    return 0.5 * np.linalg.norm(np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]]), axis=1)
+
+
 def pair_faces(v: np.ndarray, t: np.ndarray, kinds: np.ndarray, outer: np.ndarray, inner: np.ndarray,
                used: np.ndarray, face_t: np.ndarray, face_n: np.ndarray, thickness: float):
     """The mid-surface of a thin solid whose faces pair vertex to vertex, and where it is exact (module doc).
@@ -120,6 +170,7 @@ def pair_faces(v: np.ndarray, t: np.ndarray, kinds: np.ndarray, outer: np.ndarra
     n_solid = np.int64(len(v))
     inner_keys = _keys(np.sort(t[inner], axis=1), n_solid)
     paired_tri = np.isin(_keys(np.sort(partner[face_t], axis=1), n_solid), inner_keys)
+    paired_tri |= _refined(v, t[inner], partner[face_t], paired_tri, thickness)
     quads, quad_tris = _flipped_quads(face_t, ~paired_tri, partner, inner_keys, n_solid)
     paired = np.zeros(len(o), bool)
     paired[face_t[paired_tri].ravel()] = True
@@ -188,12 +239,78 @@ def pair_faces(v: np.ndarray, t: np.ndarray, kinds: np.ndarray, outer: np.ndarra
             return np.isin(_keys(np.sort(np.stack(corners, axis=1), axis=1), n_solid), wall_keys)
 
         covered = (has(oa, ob, ib) & has(oa, ib, ia)) | (has(oa, ob, ia) & has(ob, ib, ia))
+        # or a rim wall remeshed finer: its triangles in the quad's plane fill it
+        loose = ~covered & exact_v[a] & exact_v[b]
+        if loose.any():
+            walls = t[kinds == FaceKind.EDGE]
+            quads = np.stack([v[ia[loose]], v[ib[loose]], v[ob[loose]], v[oa[loose]]], axis=1)
+            covered[loose] = _filled(quads, v[walls], h)
         p0, p1, p2, p3 = v[ia], v[ib], v[ob], v[oa]
         normal = np.cross(p1 - p0, p3 - p0)
         off = np.abs(np.einsum("ij,ij->i", p2 - p0, normal)) / np.maximum(np.linalg.norm(normal, axis=1), 1e-300)
         flat = covered & (off <= EXACT * h) & exact_v[a] & exact_v[b]
         exact[e_tri[rim][~flat]] = False
     return mid, normals, h, face_t, Offset(mid, normals, h, np.sort(face_t[exact], axis=1))
+
+
+def _refined(v: np.ndarray, inner_t: np.ndarray, partner_t: np.ndarray, paired_tri: np.ndarray,
+             thickness: float) -> np.ndarray:
+    """(K,) bool: the outer triangles whose partner triangle (``partner_t`` (K, 3) solid ids, not itself an inner
+    triangle) the inner face covers with triangles of its own, split finer (a remeshed inner face: an edge split,
+    a vertex inserted; its vertices on the partner triangle's plane within :data:`EXACT` of a thickness).
+
+    Every inner triangle that is no partner triangle is given to the partner triangle that holds its three
+    corners (in its plane, inside it); a partner triangle is covered when the areas given to it add up to its
+    own within :data:`EXACT` (the inner face's triangles do not overlap: they then fill it). The glass over it
+    is then exactly its prism (module doc): its bottom cap lies in the partner triangle, on the inner face.
+    """
+    out = np.zeros(len(partner_t), bool)
+    todo = np.nonzero(~paired_tri)[0]
+    if len(todo) == 0 or len(inner_t) == 0:
+        return out
+    n = np.int64(len(v))
+    own = np.isin(_keys(np.sort(inner_t, axis=1), n), _keys(np.sort(partner_t[paired_tri], axis=1), n))
+    out[todo] = _filled(v[partner_t[todo]], v[inner_t[~own]], thickness)
+    return out
+
+
+def _filled(polygons: np.ndarray, pieces: np.ndarray, thickness: float) -> np.ndarray:
+    """(K,) bool: which flat convex ``polygons`` (K, n, 3), corners in order, triangles ``pieces`` (L, 3, 3) fill.
+
+    Each piece goes to a polygon that holds its three corners (in its plane and inside it, within :data:`EXACT` of
+    ``thickness`` m); a polygon is filled when at least two pieces are given to it and their areas add up to its
+    own within :data:`EXACT` (pieces of a closed oriented mesh do not overlap: they then cover it).
+    """
+    k_count = len(polygons)
+    if k_count == 0 or len(pieces) == 0:
+        return np.zeros(k_count, bool)
+    n_corners = polygons.shape[1]
+    a = polygons[:, 0]
+    fan = [np.cross(polygons[:, i] - a, polygons[:, i + 1] - a) for i in range(1, n_corners - 1)]
+    normal = np.sum(fan, axis=0)
+    double_area = np.sum([np.linalg.norm(f, axis=1) for f in fan], axis=0)
+    unit = normal / np.maximum(np.linalg.norm(normal, axis=1), 1e-300)[:, None]
+    k = min(8, k_count)
+    _d, near = cKDTree(polygons.mean(axis=1)).query(pieces.mean(axis=1), k=k)
+    near = near.reshape(len(pieces), k)
+    owner = np.full(len(pieces), -1, np.int64)
+    for j in range(k):
+        free = np.nonzero(owner < 0)[0]
+        if len(free) == 0:
+            break
+        cand, mine = near[free, j], pieces[free]
+        rel = mine - a[cand][:, None]
+        inside = np.all(np.abs(np.einsum("lkj,lj->lk", rel, unit[cand])) <= EXACT * thickness, axis=1)
+        for i in range(n_corners):
+            p0, p1 = polygons[cand, i], polygons[cand, (i + 1) % n_corners]
+            side = np.einsum("lkj,lj->lk", np.cross((p1 - p0)[:, None], mine - p0[:, None]), unit[cand])
+            inside &= np.all(side >= -EXACT * thickness * np.linalg.norm(p1 - p0, axis=1)[:, None], axis=1)
+        owner[free[inside]] = cand[inside]
+    got = owner >= 0
+    area = np.linalg.norm(np.cross(pieces[got, 1] - pieces[got, 0], pieces[got, 2] - pieces[got, 0]), axis=1)
+    covered = np.bincount(owner[got], weights=area, minlength=k_count)
+    count = np.bincount(owner[got], minlength=k_count)
+    return (count >= 2) & (np.abs(covered - double_area) <= EXACT * double_area)
 
 
 def _flipped_quads(face_t: np.ndarray, unpaired: np.ndarray, partner: np.ndarray, inner_keys: np.ndarray,
