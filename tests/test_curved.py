@@ -775,6 +775,13 @@ def test_closed_solid_file_over_the_message_path(tmp_path):
         mesh = trimesh.Trimesh(vs, ts, process=False)
         assert mesh.is_watertight and mesh.is_winding_consistent
         assert FaceKind.CRACK in kinds
+    # the same solid again (a sim sends its pane with every contact): its conversion is remembered, and the shards
+    # are the same to the bit
+    from glass_fracture_node.convert import contact_from_msg
+    first, again = (contact_from_msg(msg, LIBRARY).pane for _ in range(2))
+    assert again.solid is first.solid and again.surface is first.surface
+    repeat = shards_from_msg(fracture_contact(msg, FEW, LIBRARY))
+    assert np.array_equal(repeat.vertices, got.vertices) and np.array_equal(repeat.volume, got.volume)
     # an open mesh is no solid
     msg.pane.mesh_vertices, msg.pane.mesh_triangles = pack_mesh(mid.vertices, mid.triangles)
     assert "not closed" in fracture_contact(msg, FEW, LIBRARY).reason

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import hashlib
+from collections import OrderedDict
+
 import numpy as np
 from glass_fracture_api import (fill_material_msg, fill_pattern_msg, fill_pieces_msg, fill_shards_msg, frames,
                                 material_from_msg, msg_vector, packed, unpack_mesh, unpack_rings)
@@ -16,6 +19,12 @@ from .core.model import Contact, Pane
 from .core.parameters import PARAMETERS
 from .core.pipeline import FractureResult
 from .core.surface import Surface, thin_solid
+
+#: closed thin solids converted lately, by their mesh's digest: a sim sends its pane's mesh with every contact (and
+#: with each forecast), and finding the faces, pairing and thickness of a solid takes 40-100 ms for a 3,000-triangle
+#: window, about what its fracture does
+SOLID_CACHE = 4
+_solids: OrderedDict[bytes, tuple] = OrderedDict()
 
 
 def material_to_msg(material: Material, custom: bool) -> MaterialMsg:
@@ -49,12 +58,30 @@ def curved_contact_from_msg(msg: ContactEvent, mesh: tuple[np.ndarray, np.ndarra
     if msg.pane.mesh_is_surface:
         surface, thickness, solid = Surface(*mesh), float(msg.pane.thickness), None
     else:                                       # a closed thin solid: its own thickness, shards cut from it
-        surface, thickness, solid = thin_solid(*mesh, label)
+        surface, thickness, solid = cached_thin_solid(*mesh, label)
     pane = CurvedPane(surface, thickness, material, bool(msg.pane.framed), label, solid)
     point = np.array([msg.point.x, msg.point.y, msg.point.z], float)
     return CurvedContact(pane=pane, point=point, velocity=msg_vector(msg.velocity),
                          impactor_mass=float(msg.impactor_mass), impactor_radius=float(msg.impactor_radius),
                          seed=int(msg.seed), contact_id=int(msg.contact_id), impactor_id=msg.impactor_id)
+
+
+def cached_thin_solid(vertices: np.ndarray, triangles: np.ndarray, label: str) -> tuple:
+    """:func:`thin_solid` of a mesh, remembered for the SOLID_CACHE meshes seen last (by their bytes and label; the
+    core never changes a Surface or PaneSolid it is given). A mesh it refuses is refused again each time."""
+    v, t = np.ascontiguousarray(vertices, float), np.ascontiguousarray(triangles, np.int64)
+    digest = hashlib.blake2b(v.tobytes(), digest_size=20)
+    digest.update(t.tobytes())
+    digest.update(f"{v.shape}{t.shape}{label}".encode())
+    key = digest.digest()
+    hit = _solids.get(key)
+    if hit is None:
+        hit = _solids[key] = thin_solid(v, t, label)
+        while len(_solids) > SOLID_CACHE:
+            _solids.popitem(last=False)
+    else:
+        _solids.move_to_end(key)
+    return hit
 
 
 def parameters_to_msg(params) -> FractureParameters:
