@@ -7,9 +7,9 @@
    the node's overhead (target <= 1.10), and dt / step time the real-time factor (targets >= 1.0 at
    300 shards, >= 0.3 at 1,200: the windows of ISSUE_WINDOWS, each over the first 2 s after the break, the
    fall and the landing; also by CPU time, process_time, which a machine shared with other work inflates less
-   than the wall clock, and from the mean node step). Then the pile 2 s after the break, in a world of its own stepped by the node alone: one
-   node step's cost as a share of dt (target <= 10 %), and how many shards rest, are awake, and move faster than
-   0.1 m/s. The in-process latency is fracture (with the convex pieces) plus swap. The reference patterns
+   than the wall clock, and from the mean node step). Then the pile 2 s after the break, in a world of its own
+   stepped by the node alone: one node step's cost as a share of dt (target <= 10 %), and how many shards rest,
+   are awake, and move faster than 0.1 m/s. The in-process latency is fracture (with the convex pieces) plus swap. The reference patterns
    break the demo window into 666, 1,875 and some 6,000 shards (the comminution zone's chips included), so
    the issue's counts get windows of their own: the pattern of ``radials`` r and ``concentrics`` r // 2 or
    r // 2 + 1 whose shard count on the demo's contact comes nearest to the count (``--find-windows`` searches
