@@ -1,19 +1,19 @@
 """Simulation benchmark, for the reference patterns (20 x 10, 50 x 25, 100 x 50) and the issue's own shard counts
 (about 300 and 1,200 shards: ISSUE_WINDOWS) on the demo window.
 
-1. In one process and one run: per-step wall time of bare pybullet stepping the shards
-   (``stepSimulation``) against the node's own step (``SimNode.tick``: swept contacts, sleep checks,
-   /clock, shard_poses at 60 Hz), alternating step by step over the same falling shards; the ratio is
-   the node's overhead (target <= 1.10), and dt / step time the real-time factor (targets >= 1.0 at
-   300 shards, >= 0.3 at 1,200: the windows of ISSUE_WINDOWS, each over the first 2 s after the break, the
-   fall and the landing; also by CPU time, process_time, which a machine shared with other work inflates less
-   than the wall clock, and from the mean node step). Then the pile 2 s after the break, in a world of its own
-   stepped by the node alone: one node step's cost as a share of dt (target <= 10 %), and how many shards rest,
-   are awake, and move faster than 0.1 m/s. The in-process latency is fracture (with the convex pieces) plus swap. The reference patterns
-   break the demo window into 666, 1,875 and some 6,000 shards (the comminution zone's chips included), so
-   the issue's counts get windows of their own: the pattern of ``radials`` r and ``concentrics`` r // 2 or
-   r // 2 + 1 whose shard count on the demo's contact comes nearest to the count (``--find-windows`` searches
-   again and prints them; the run warns when a window's count drifts beyond WINDOW_DRIFT of its target).
+1. In one process and one run: per-step wall time of bare pybullet stepping the shards (``stepSimulation``)
+   against the node's own step (``SimNode.tick``: swept contacts, sleep checks, /clock, shard_poses at 60 Hz),
+   alternating step by step over the same falling shards; the ratio is the node's overhead (target <= 1.10), and
+   dt / step time the real-time factor (targets >= 1.0 at 300 shards, >= 0.3 at 1,200: the windows of
+   ISSUE_WINDOWS, each over the first 2 s after the break, the fall and the landing; also by CPU time,
+   process_time, which a machine shared with other work inflates less than the wall clock, and from the mean node
+   step). Then the pile 2 s after the break, in a world of its own stepped by the node alone: one node step's cost
+   as a share of dt (target <= 10 %), and how many shards rest, are awake, and move faster than 0.1 m/s. The
+   in-process latency is fracture (with the convex pieces) plus swap. The reference patterns break the demo window
+   into 666, 1,875 and some 6,000 shards (the comminution zone's chips included), so the issue's counts get
+   windows of their own: the pattern of ``radials`` r and ``concentrics`` r // 2 or r // 2 + 1 whose shard count
+   on the demo's contact comes nearest to the count (``--find-windows`` searches again and prints them; the run
+   warns when a window's count drifts beyond WINDOW_DRIFT of its target).
 2. Both nodes as processes, the sim in real-time mode: the shard_poses rate a subscriber in this
    process actually receives, and the latency from the contact to the shards moving in the world (the end
    of their first step), with the sim's stages: sent (contact found -> ContactEvent out), answered (-> its
