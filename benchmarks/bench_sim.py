@@ -16,11 +16,11 @@
    process actually receives, and the latency from the contact to the shards moving in the world (the end
    of their first step), with the sim's stages: sent (contact found -> ContactEvent out), answered (-> its
    ShardArray in; the fracture node's own compute time is given apart), queued (-> the world thread takes
-   it), convert, build (the swap's bodies), first_step. The ball is thrown level from --lead s of flight
-   (default 1.9 s, inside the sim's 2 s forecast horizon) to the demo's contact point at 30 m/s: with the
-   forecast on (the sim's default, pre-fracture) the shards are asked for and parked during the flight, and
-   build is then giving the parked bodies their motion (and building those not parked in time); the same run
-   with forecast:=false gives the path without it.
+   it), convert, build (the swap's bodies), handover (the rest of that tick), first_step. The ball is thrown
+   level from --lead s of flight (default 1.9 s, inside the sim's 2 s forecast horizon) to the demo's contact
+   point at 30 m/s: with the forecast on (the sim's default, pre-fracture) the shards are asked for and parked
+   during the flight, and build is then giving the parked bodies their motion (and building those not parked
+   in time); the same run with forecast:=false gives the path without it.
    Latency at the issue's shard counts (about 300, 1,300 and 3,200: patterns 10 x 6, 32 x 16 and 91 x 46 break
    the window into 294, 1,314 and 3,131 shards under that throw): both nodes as processes, in real time and in
    lockstep, with the forecast and without it, the four modes in ABBA order (--latency-passes passes, forwards

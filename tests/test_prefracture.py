@@ -41,6 +41,8 @@ def test_a_swap_with_parked_bodies_is_the_normal_swap():
     f = ahead.forecast(ahead.scene.impactors[0], 1.0)
     _park(ahead, f, shards, 0.5)
     bodies = pybullet.getNumBodies(physicsClientId=ahead.client)
+    anchors = sum(a is not None for a in f.anchors)              # the frame's, parked with the edge shards
+    assert anchors > 0
     energy = ahead.energy()                                      # parked bodies are not in the world's budget
     c2 = run_until_contact(ahead)
     assert ahead.energy() < energy                               # the ball only: it fell a little
@@ -50,8 +52,13 @@ def test_a_swap_with_parked_bodies_is_the_normal_swap():
     assert np.array_equal(a.measured_given, b.measured_given) and np.array_equal(a.measured_kept, b.measured_kept)
     assert a.energy_available == b.energy_available and a.energy_after == b.energy_after
     assert taken.parked == 0                                     # every parked body went to the swap
-    # the pane went, the shards built at the swap (the other half) and the frame's anchors came
-    assert pybullet.getNumBodies(physicsClientId=ahead.client) == bodies - 1 + (len(shards.mass) - f.built) + a.held
+    # the pane went, the shards built at the swap (the other half) and the frame's anchors came (those of the
+    # parked half were parked with them: those the swap does not hold go a few at a time afterwards)
+    assert bodies == pybullet.getNumBodies(physicsClientId=normal.client) - len(shards.mass) - a.held + 1 \
+        + f.built + anchors
+    while ahead.parking():
+        ahead.park_some(time.monotonic() + 2e-4)
+    assert pybullet.getNumBodies(physicsClientId=ahead.client) == pybullet.getNumBodies(physicsClientId=normal.client)
     for w in (normal, ahead):
         w.step()
     pa, pb = normal.shard_poses()[2], ahead.shard_poses()[2]

@@ -106,7 +106,7 @@ def test_end_to_end_and_the_recording_reads_back(rig):
     recorder.close()
     assert swap["momentum_error"] < 0.01 and done["shards"] == swap["shards"] > 5
     stages = swap["stages"]                                     # contact -> shards moving, stage by stage
-    assert list(stages) == ["sent", "answered", "queued", "convert", "build", "first_step"]
+    assert list(stages) == ["sent", "answered", "queued", "convert", "build", "handover", "first_step"]
     assert min(stages.values()) >= 0 and stages["build"] > 0 and stages["first_step"] > 0
     assert sum(stages.values()) == pytest.approx(swap["latency"], abs=1e-6)
     if swap["forecast"]:                                        # pre-fracture: answered ahead of the contact

@@ -267,8 +267,12 @@ class SimNode(Prefracture, Node):
     def tick(self, real_time: bool = False) -> None:
         """One physics step and everything the node does with it: contacts, swaps, /clock, poses, markers."""
         world = self.world
+        if self._moving:                               # the shards' first step starts now
+            stepping = time.monotonic()
+            for _, event in self._moving:
+                event["stages"].setdefault("stepping", stepping)
         contacts = world.step()
-        if self._moving:
+        if self._moving or self._announcing:
             self._report_moving()
         for contact in contacts:
             self._on_contact(contact, real_time)
@@ -448,14 +452,17 @@ class SimNode(Prefracture, Node):
         """The swap events of shards that have now taken their first step: ``latency`` (s) from the contact to
         the shards moving in the world, and ``stages`` (s each): sent (contact found -> ContactEvent out, with
         discovery), answered (-> ShardArray in: the fracture node's own ``fracture_seconds`` plus both wires),
-        queued (-> the world thread takes it), convert, build (the swap's bodies), first_step. A forecast contact
+        queued (-> the world thread takes it), convert, build (the swap's bodies), handover (the rest of the swap's
+        tick: clock, poses, the real-time pacing), first_step (the world's step itself). A forecast contact
         (``forecast`` true) had its answer ``forecast_lead`` s before it and ``parked`` bodies built: answered,
         queued and convert are then ~0 and build is giving the parked bodies their motion plus building the rest."""
         now = time.monotonic()
+        self._announce()                               # forecast contacts: out on `contacts` now (prefracture.py)
         for _, event in self._moving:
             t = event["stages"]
             marks = [("sent", t.get("sent")), ("answered", t.get("received") or t["taken"]), ("queued", t["taken"]),
-                     ("convert", t["converted"]), ("build", t["built"]), ("first_step", now)]
+                     ("convert", t["converted"]), ("build", t["built"]), ("handover", t.get("stepping")),
+                     ("first_step", now)]
             previous, stages = t["detected"], {}
             for name, mark in marks:
                 mark = previous if mark is None else mark

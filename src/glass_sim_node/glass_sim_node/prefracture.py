@@ -25,11 +25,13 @@ so the real contact is fractured with the new values; the next attempt asks agai
 
 from __future__ import annotations
 
+import json
 import math
 import time
 
 from glass_fracture_msgs_py.srv import Fracture
 from rcl_interfaces.msg import ParameterEvent
+from std_msgs.msg import String
 
 from .convert import contact_to_msg, shard_set_from_msg
 
@@ -56,9 +58,11 @@ class Prefracture:
         self._next_forecast: dict[int, int] = {}     # id(impactor spec) -> world step of the next attempt
         self._changed_node = ""                        # a node whose parameters changed since the last check
         self._service_waited = False                   # lockstep waited once for the service's discovery
+        self._announcing: list[tuple] = []             # forecast contacts swapped, out on `contacts` after the step
         self.create_subscription(ParameterEvent, "/parameter_events", self._on_parameter_event, 100)
 
     def _reset_prefracture(self) -> None:
+        self._announcing.clear()
         for f in self._forecasts.values():
             self._forget(f)
         self._forecasts.clear()
@@ -162,19 +166,29 @@ class Prefracture:
                 future.cancel()
 
     def _swap_forecast(self, contact, contact_id: int, msg, forecast, speed: float) -> None:
-        """The contact as forecast, its answer in: out on ``contacts`` for the record, then the swap at once (no
-        wait for a fracture node: it answered already)."""
+        """The contact as forecast, its answer in: the swap at once (no wait for a fracture node: it answered
+        already); the ContactEvent goes out on ``contacts`` for the record once the shards took their first step
+        (:meth:`_announce`), so neither its log lines nor the fracture node's copy of the answer arriving on
+        ``shards`` (deserialised by this process, then ignored) take time from the swap window."""
         now = time.monotonic()
         contact.published = now
         self._stages[contact_id] = {"detected": now}
-        self.contacts_pub.publish(msg)
-        self._stages[contact_id]["sent"] = time.monotonic()
-        self.get_logger().info(f"contact {contact_id}: '{contact.impactor.id}' on '{contact.pane.id}' at "
-                               f"{contact.time:.4f} s, {speed:.2f} m/s, as forecast ({forecast.parked} bodies "
-                               f"parked, answered {now - forecast.received:.3f} s ago)")
-        self.event("contact", contact_id=contact_id, pane=contact.pane.id, impactor=contact.impactor.id,
-                   contact_time=contact.time, speed=speed, point_world=contact.point_world.tolist(), forecast=True)
+        note = (f"contact {contact_id}: '{contact.impactor.id}' on '{contact.pane.id}' at {contact.time:.4f} s, "
+                f"{speed:.2f} m/s, as forecast ({forecast.parked} bodies parked, answered "
+                f"{now - forecast.received:.3f} s ago)")
+        fields = dict(contact_id=contact_id, pane=contact.pane.id, impactor=contact.impactor.id,
+                      contact_time=contact.time, speed=speed, point_world=contact.point_world.tolist(), forecast=True)
+        self._announcing.append((msg, note, fields, self.world.time))
         self._finish(contact_id, contact, forecast.answer, self.get_parameter("swap_timeout").value, forecast)
+
+    def _announce(self) -> None:
+        """The forecast contacts swapped since the last step: out on ``contacts``, logged, and their ``contact``
+        event (stamped with the sim time of the contact's step)."""
+        for msg, note, fields, at in self._announcing:
+            self.contacts_pub.publish(msg)
+            self.get_logger().info(note)
+            self.events_pub.publish(String(data=json.dumps({"event": "contact", "time": round(at, 6), **fields})))
+        self._announcing.clear()
 
     def _park_in_spare_time(self, ahead: float) -> None:
         """Real time: park bodies for ``ahead`` s less PARK_MARGIN, the time this step would sleep."""

@@ -73,6 +73,7 @@ class Forecast:
     answer: object = None         # the fracture node's answer (a ShardArray), set by the node
     shards: ShardSet | None = None
     bodies: list = dataclasses.field(default_factory=list)   # parked body per shard (None: not built, or taken)
+    anchors: list = dataclasses.field(default_factory=list)  # frame anchor per edge shard of a framed pane, or None
     hulls: list = dataclasses.field(default_factory=list)    # their collision hull vertices (body frame, m)
     built: int = 0                # bodies built so far (the next shard to park)
     row: float = 0.0              # m: how far along its row the next parked body goes
@@ -104,6 +105,13 @@ class Forecast:
             return None, None
         body, self.bodies[i] = self.bodies[i], None
         return body, self.hulls[i]
+
+    def take_anchor(self, i: int) -> int | None:
+        """Shard ``i``'s parked frame anchor, once (None: none parked)."""
+        if i >= len(self.anchors) or self.anchors[i] is None:
+            return None
+        anchor, self.anchors[i] = self.anchors[i], None
+        return anchor
 
 
 class Parked:
@@ -239,8 +247,8 @@ class Parked:
 
     def discard(self, f: Forecast) -> None:
         """Its parked bodies go (removed a few at a time by :meth:`park_some`); nothing more is built for it."""
-        self._removing += [b for b in f.bodies if b is not None]
-        f.bodies, f.hulls, f.built = [], [], 0
+        self._removing += [b for b in f.bodies + f.anchors if b is not None]
+        f.bodies, f.hulls, f.anchors, f.built = [], [], [], 0
         f.void = f.void or "discarded"
 
     # -- parking ------------------------------------------------------------------------------------
@@ -252,11 +260,11 @@ class Parked:
         n = len(shards.meshes)
         found = laminate.bonds(shards, float(self._material(pane.spec).get("interlayer_tensile_strength", 0.0)))
         if f.void or not pane.intact or self._clustering(shards, found, pane) or n == 0:
-            f.bodies, f.hulls, f.built = [], [], 0
+            f.bodies, f.hulls, f.anchors, f.built = [], [], [], 0
             return False
         f.layout = shard_layout(pane, shards)
         f.away = self._park_offset()
-        f.bodies, f.hulls, f.built = [None] * n, [None] * n, 0
+        f.bodies, f.hulls, f.anchors, f.built = [None] * n, [None] * n, [None] * n, 0
         return True
 
     def parking(self) -> bool:
@@ -277,6 +285,7 @@ class Parked:
             pane = self._pane(f.contact.pane)
             dynamics = self._shard_dynamics(self._material(pane.spec))
             axes, orientations, positions = f.layout.axes, f.layout.orientations, f.layout.positions
+            framed = bool(pane.spec.framed)
             while f.built < len(f.bodies) and time.monotonic() < deadline:
                 i = f.built
                 shape, hull = self._shard_shape(pane, f.shards, i, axes[i])
@@ -292,6 +301,10 @@ class Parked:
                 spot = f.away + [f.row + reach, 0.0, 0.0]
                 f.row += 2 * reach + PARK_GAP
                 p.resetBasePositionAndOrientation(body, spot.tolist(), orientations[i], physicsClientId=c)
+                if framed and f.layout.edges[i]:      # the frame's anchor, should the swap hold it (Frame._hold)
+                    f.anchors[i] = p.createMultiBody(0, -1, basePosition=positions[i].tolist(),
+                                                     baseOrientation=orientations[i], useMaximalCoordinates=True,
+                                                     physicsClientId=c)
                 f.bodies[i], f.hulls[i] = body, hull
                 f.built += 1
                 done += 1
@@ -325,6 +338,12 @@ class Parked:
         pybullet.changeDynamics(body, -1, mass=mass, localInertiaDiagonal=moments.tolist(),
                                 activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING, physicsClientId=c)
         pybullet.resetBasePositionAndOrientation(body, position.tolist(), orientation, physicsClientId=c)
+
+    def _hold_on(self, anchor: int, body: int, mass: float) -> None:
+        """Frame._hold with the anchor parked ahead (where Frame._hold builds it): the fixed joint and the hold."""
+        joint = pybullet.createConstraint(anchor, -1, body, -1, pybullet.JOINT_FIXED, [0, 0, 0], [0, 0, 0], [0, 0, 0],
+                                          physicsClientId=self.client)
+        self.held[body] = (joint, anchor, self.hold_force * 9.81 * mass)
 
     def _close_shadow(self) -> None:
         if self._shadow_client is not None and pybullet.isConnected(self._shadow_client):

@@ -98,9 +98,15 @@ class Swap:
                                        transfer.shard_velocities[i].copy()))
                 p.changeDynamics(body, -1, mass=0.0, physicsClientId=c)
                 p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+            anchor = parked.take_anchor(i) if parked is not None else None
             if pane.spec.framed and speeds[i] < self.hold_release_speed and layout.edges[i]:
-                self._hold(body, positions[i], world_rots[i], mass)
+                if anchor is None:
+                    self._hold(body, positions[i], world_rots[i], mass)
+                else:
+                    self._hold_on(anchor, body, mass)
                 held += 1
+            elif anchor is not None:              # parked for a hold this shard does not get: removed later
+                self._removing.append(anchor)
             bodies.append(body)
         bonds = self._bond(found, shards, bodies, axes)
         p.resetBaseVelocity(imp.body, transfer.impactor_velocity.tolist(), [0, 0, 0], physicsClientId=c)
