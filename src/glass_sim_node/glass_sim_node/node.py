@@ -113,7 +113,7 @@ class SimNode(Prefracture, Node):
         self._arrived: dict[int, ShardArray] = {}
         self._received: dict[int, float] = {}          # contact id -> wall clock s its shards arrived
         self._stages: dict[int, dict] = {}              # contact id -> wall clock s of each stage so far
-        self._moving: list[tuple[int, dict]] = []      # swaps whose first step is still to come: (id, event)
+        self._moving: list[tuple[str, dict]] = []      # swaps whose first step is still to come: (log line, event)
         self._waiting: dict[int, object] = {}          # contact id -> world Contact
         self._wake = threading.Event()
         self._paused = bool(self.get_parameter("start_paused").value)
@@ -125,6 +125,7 @@ class SimNode(Prefracture, Node):
         self._shard_sets: dict[int, object] = {}
         self._real_time = bool(self.get_parameter("real_time").value)
         self._energy_available = self._energy_max = self._energy_last = 0.0    # J, since the first swap
+        self._energy_swapped = (-1, 0.0)                # (world step, J) the last swap measured the energy at
         self._apply_rates(self.get_parameter("pose_rate").value, self.get_parameter("marker_rate").value)
         self._wall_start = time.monotonic()
         self._gc_window = SwapWindow()                  # no garbage collection from shards in to their first step
@@ -244,6 +245,7 @@ class SimNode(Prefracture, Node):
                 self._markers.clear()
                 self._shard_sets.clear()
                 self._energy_available = self._energy_max = self._energy_last = 0.0
+                self._energy_swapped = (-1, 0.0)
                 self.done.clear()
                 self._wall_start = time.monotonic()
                 self.scene_pub.publish(scene_to_msg(self._scene_bodies, self.world.time))
@@ -292,7 +294,9 @@ class SimNode(Prefracture, Node):
 
     def _publish_poses(self) -> None:
         if self._energy_available:                       # the energy budget, sampled at every pose message
-            self._energy_last = self.world.energy()
+            # at a swap's own step the swap measured it already (nothing moved since)
+            known = self._energy_swapped if self._energy_swapped[0] == self.world.steps else None
+            self._energy_last = known[1] if known is not None else self.world.energy()
             self._energy_max = max(self._energy_max, self._energy_last)
         ids, index, poses = self.world.shard_poses()
         imp_ids, imp_poses = self.world.impactor_poses()
@@ -317,6 +321,7 @@ class SimNode(Prefracture, Node):
 
     def _on_contact(self, contact, real_time: bool) -> None:
         world = self.world
+        self._energy_swapped = (-1, 0.0)              # a bounce or a hold changes what a swap measured
         speed = float(abs(np.dot(contact.velocity, contact.normal)))
         self._void_on_parameter_change()
         forecast = world.forecast_for(contact)        # pre-fracture: the forecast of this contact, if it holds
@@ -388,6 +393,7 @@ class SimNode(Prefracture, Node):
                 contact.resend = time.monotonic() + RESEND_INTERVAL
 
     def _finish(self, contact_id: int, contact, arrived, timeout: float, forecast=None) -> None:
+        self._energy_swapped = (-1, 0.0)
         with self._lock:
             self._waiting.pop(contact_id, None)
             self._arrived.pop(contact_id, None)       # a second copy (the forecast's answer and the topic's)
@@ -430,10 +436,11 @@ class SimNode(Prefracture, Node):
         self._energy_available = (self._energy_available + report.energy_pane if self._energy_available
                                   else report.energy_available)
         self._energy_max = max(self._energy_max, report.energy_after)
+        self._energy_swapped = (self.world.steps, report.energy_after)
         self._shard_sets[contact_id] = shards
         p = arrived.parameters
-        self.get_logger().info(f"contact {contact_id}: swapped '{contact.pane.id}' for {report.shards} shards "
-                               f"({report.held} held by the frame); momentum error {100 * report.momentum_error:.3g} %")
+        note = (f"contact {contact_id}: swapped '{contact.pane.id}' for {report.shards} shards ({report.held} held by "
+                f"the frame); momentum error {100 * report.momentum_error:.3g} %")      # logged after the first step
         fracture = float(arrived.derive_seconds + arrived.pattern_seconds + arrived.fracture_seconds
                          + arrived.pieces_seconds)
         event = dict(time=round(self.world.time, 6), contact_id=contact_id, pane=contact.pane.id, shards=report.shards,
@@ -446,7 +453,7 @@ class SimNode(Prefracture, Node):
                      energy_available=report.energy_available, energy_after=report.energy_after,
                      bonds=report.bonds, fracture_seconds=fracture, stages=stages, forecast=forecast is not None,
                      parked=parked, forecast_lead=(stages["detected"] - forecast.received) if forecast else 0.0)
-        self._moving.append((contact_id, event))
+        self._moving.append((note, event))
 
     def _report_moving(self) -> None:
         """The swap events of shards that have now taken their first step: ``latency`` (s) from the contact to
@@ -458,7 +465,8 @@ class SimNode(Prefracture, Node):
         queued and convert are then ~0 and build is giving the parked bodies their motion plus building the rest."""
         now = time.monotonic()
         self._announce()                               # forecast contacts: out on `contacts` now (prefracture.py)
-        for _, event in self._moving:
+        for note, event in self._moving:
+            self.get_logger().info(note)
             t = event["stages"]
             marks = [("sent", t.get("sent")), ("answered", t.get("received") or t["taken"]), ("queued", t["taken"]),
                      ("convert", t["converted"]), ("build", t["built"]), ("handover", t.get("stepping")),

@@ -60,32 +60,37 @@ class Readout:
             return np.zeros(0, np.uint64), np.zeros(0, np.uint32), np.zeros((0, 7))
         return np.concatenate(ids), np.concatenate(index), np.vstack(poses)
 
-    def energy(self) -> float:
+    def energy(self, known: dict | None = None) -> float:
         """J: kinetic (translation + rotation) plus potential energy (above the ground height, uniform
-        gravity) of every shard and impactor in the world."""
+        gravity) of every shard and impactor in the world. ``known``: {id(shard set): (linear (n, 3) m/s,
+        angular (n, 3) rad/s)}, velocities of a set read already this step (the swap's check), not read again."""
         c = self.client
         g = -float(self.scene.world.gravity[2])
         z0 = self.scene.world.ground_height
-        bodies, masses, moments, positions, orientations = [], [], [], [], []
+        masses, moments, positions, orientations, linear, angular = [], [], [], [], [], []
         for s in self.shard_sets:
-            bodies += s.bodies
             masses += s.masses
             moments.append(s.moments)
             pos, quat = self.set_poses(s)
             positions.append(pos)
             orientations.append(quat)
+            v, w = known[id(s)] if known and id(s) in known else self.body_velocities(s.bodies)
+            linear.append(v.reshape(-1, 3))
+            angular.append(w.reshape(-1, 3))
         for imp in self.impactors:
-            bodies.append(imp.body)
             masses.append(imp.spec.mass)
             moments.append(np.array([pybullet.getDynamicsInfo(imp.body, -1, physicsClientId=c)[2]]))
             pos, quat = pybullet.getBasePositionAndOrientation(imp.body, physicsClientId=c)
             positions.append(np.array([pos]))
             orientations.append(np.array([quat]))
-        if not bodies:
+            v, w = pybullet.getBaseVelocity(imp.body, physicsClientId=c)
+            linear.append(np.array([v]))
+            angular.append(np.array([w]))
+        if not masses:
             return self.frozen_energy()
         m = np.array(masses)
         pos, quat = np.vstack(positions), np.vstack(orientations)
-        v, w = self.body_velocities(bodies)
+        v, w = np.vstack(linear), np.vstack(angular)
         rot = quaternion_matrix(quat).reshape(-1, 3, 3)
         omega = np.einsum("nji,nj->ni", rot, w)     # body frame
         inertia = np.concatenate(moments)

@@ -114,10 +114,11 @@ class Swap:
                                             np.zeros(n), [float(m) for m in shards.mass], moments,
                                             matrix_quaternion(axes) * [-1, -1, -1, 1], positions,
                                             np.array(orientations)))
-        measured_given = np.asarray(shards.mass, float) @ self.body_velocities(bodies)[0]
+        given = self.body_velocities(bodies)         # read back once: the momentum check and the energy after
+        measured_given = np.asarray(shards.mass, float) @ given[0]
         measured_kept = contact.impactor.mass * self.state(imp.body)[1]
         return SwapReport(shards.contact_id, n, held, transfer, measured_given, measured_kept, available,
-                          pane_energy, self.energy(), bonds)
+                          pane_energy, self.energy(known={id(self.shard_sets[-1]): given}), bonds)
 
 
     def _shard_shape(self, pane, shards: ShardSet, i: int, axes: np.ndarray) -> tuple[int, np.ndarray]:
