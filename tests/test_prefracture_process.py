@@ -29,7 +29,8 @@ def _listen(rig):
 def test_a_forecast_swap_in_lockstep_and_its_contact_answered_once_on_shards(rig):
     """Lockstep: the world waits at the forecast, parks every body, and swaps at the contact without waiting; the
     contact still goes out on `contacts`, and the fracture node answers it on `shards` from the forecast's answer:
-    one ShardArray with the swap's shards."""
+    one ShardArray with the swap's shards. The ContactEvent goes out once the shards took their first step (the
+    swap waits for nothing), and its `contact` event, stamped with the contact's step, comes before `swap`."""
     contacts, shards = _listen(rig)
     rig.fracture()
     rig.sim(scene_dict(**{**FAR, "world.duration": 2.0}), "start_paused:=true")     # stays up: resume may be re-sent
@@ -45,6 +46,10 @@ def test_a_forecast_swap_in_lockstep_and_its_contact_answered_once_on_shards(rig
     assert len(shards) == 1 and shards[0].contact_id == swap["contact_id"]
     assert len(shards[0].vertex_offsets) == swap["shards"]
     assert not [e for e in rig.events if e["event"] in ("forecast_void", "timeout")]
+    kinds = [e["event"] for e in rig.events]
+    contact = rig.events[kinds.index("contact")]
+    assert kinds.index("contact") < kinds.index("swap") and contact["forecast"]
+    assert contact["time"] == swap["time"] and swap["stages"]["sent"] == 0.0
 
 
 def test_a_fracture_node_that_dies_after_the_forecast_does_not_break_the_sim(rig):

@@ -113,7 +113,7 @@ class Prefracture:
                         self._request(f)
                 if f.answer is not None:
                     self._park(f)
-        if not real_time and world.parking():
+        if not real_time and world.parking() and not self._moving:    # not between a swap and its first step
             world.park_some(math.inf)
 
     def _discover_service(self) -> bool:

@@ -16,8 +16,11 @@
   moves comes, each to a spot of its own (a row, hulls PARK_GAP apart): a parked body has no broadphase pair
   but one with the ground's infinite plane. (Pairs among parked neighbours would cost every step while they
   wait: pybullet's deterministic pair order sorts every pair in the world each step, 16 ms for 1,200 parked
-  shards side by side.) A diced pane that the swap groups into clusters gets no parked bodies (the clusters
-  are built at the swap); its shards are still there ahead.
+  shards side by side.) An edge shard of a framed pane gets its frame anchor parked too, at its place in the
+  scene (a static body without a shape, built as :meth:`Frame._hold` builds it, 0.15 ms each); the swap joins
+  the shards it holds to theirs and removes the other anchors afterwards, in spare time. A diced pane that the
+  swap groups into clusters gets no parked bodies (the clusters are built at the swap); its shards are still
+  there ahead.
 - **The real contact.** :meth:`forecast_for` gives the forecast only when it equals the real contact to
   rounding (same pane, impactor and index; point, velocity, normal and patch radius within the tolerances);
   :meth:`Swap.swap` then gives each parked body its mass and inertia, moves it back to its place and gives it
