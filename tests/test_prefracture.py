@@ -51,6 +51,7 @@ def test_a_swap_with_parked_bodies_is_the_normal_swap():
     assert a.shards == b.shards == len(shards.mass) and a.held == b.held > 0
     assert np.array_equal(a.measured_given, b.measured_given) and np.array_equal(a.measured_kept, b.measured_kept)
     assert a.energy_available == b.energy_available and a.energy_after == b.energy_after
+    assert a.energy_after == normal.energy() and b.energy_after == ahead.energy()   # from the read-back, as read now
     assert taken.parked == 0                                     # every parked body went to the swap
     # the pane went, the shards built at the swap (the other half) and the frame's anchors came (those of the
     # parked half were parked with them: those the swap does not hold go a few at a time afterwards)
