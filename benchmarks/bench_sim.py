@@ -226,6 +226,7 @@ def delivered(radials: int, concentrics: int, domain: int, tmp: pathlib.Path, se
         rate = len(window) / seconds if seconds > 0 else 0.0
         if swap.get("forecast") and seconds > 0:
             print(f"[bench]   the forecast's answer came {swap['forecast_lead']:.3f} s before the contact", flush=True)
+        delivered.cpu = swap.get("cpu", {})             # the world thread's CPU time in build and first_step
         return rate, swap["latency"], swap["shards"], swap["stages"], swap["fracture_seconds"], swap.get("parked", 0)
     finally:
         node.destroy_node()
@@ -255,7 +256,9 @@ def latencies(patterns, domain: int, tmp: pathlib.Path, lead: float, passes: int
                 runs[label].append((seconds, shards, stages, fracture, parked))
                 print(f"[bench] latency {radials} x {concentrics}, {label}: {shards} shards, {1000 * seconds:.0f} ms ("
                       + ", ".join(f"{k} {1000 * v:.0f}" for k, v in stages.items())
-                      + f" ms; fracture {1000 * fracture:.0f} ms; {parked} parked)", flush=True)
+                      + f" ms; fracture {1000 * fracture:.0f} ms; {parked} parked; world thread CPU "
+                      + ", ".join(f"{k} {1000 * v:.0f}" for k, v in getattr(delivered, "cpu", {}).items()) + " ms)",
+                      flush=True)
         row = {}
         for label, rows in runs.items():
             names = rows[0][2].keys()

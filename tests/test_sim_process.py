@@ -109,6 +109,8 @@ def test_end_to_end_and_the_recording_reads_back(rig):
     assert list(stages) == ["sent", "answered", "queued", "convert", "build", "handover", "first_step"]
     assert min(stages.values()) >= 0 and stages["build"] > 0 and stages["first_step"] > 0
     assert sum(stages.values()) == pytest.approx(swap["latency"], abs=1e-6)
+    for name in ("build", "first_step"):                        # the world thread's CPU time, within the wall time
+        assert 0 < swap["cpu"][name] <= stages[name] + 1e-3
     if swap["forecast"]:                                        # pre-fracture: answered ahead of the contact
         assert swap["forecast_lead"] > 0 and swap["fracture_seconds"] > stages["answered"]
     else:

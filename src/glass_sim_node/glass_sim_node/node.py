@@ -270,9 +270,10 @@ class SimNode(Prefracture, Node):
         """One physics step and everything the node does with it: contacts, swaps, /clock, poses, markers."""
         world = self.world
         if self._moving:                               # the shards' first step starts now
-            stepping = time.monotonic()
+            stepping, cpu = time.monotonic(), time.thread_time()
             for _, event in self._moving:
                 event["stages"].setdefault("stepping", stepping)
+                event["cpu"].setdefault("first_step", -cpu)
         contacts = world.step()
         if self._moving or self._announcing:
             self._report_moving()
@@ -428,9 +429,9 @@ class SimNode(Prefracture, Node):
             shards, parked = forecast.shards, forecast.parked
         else:
             shards = shard_set_from_msg(arrived)
-        stages["converted"] = time.monotonic()
+        stages["converted"], cpu = time.monotonic(), time.thread_time()
         report = self.world.swap(contact, shards, parked=forecast if parked else None)
-        stages["built"] = time.monotonic()
+        stages["built"], cpu = time.monotonic(), {"build": time.thread_time() - cpu}
         # each later swap brings its impactor's energy and its pane's height on top of what the world holds
         # a later swap adds its pane's height: every impactor's energy is in the world from the start
         self._energy_available = (self._energy_available + report.energy_pane if self._energy_available
@@ -451,7 +452,8 @@ class SimNode(Prefracture, Node):
                      momentum_kept=report.measured_kept.tolist(), momentum_error=report.momentum_error,
                      impactor_velocity_after=report.transfer.impactor_velocity.tolist(),
                      energy_available=report.energy_available, energy_after=report.energy_after,
-                     bonds=report.bonds, fracture_seconds=fracture, stages=stages, forecast=forecast is not None,
+                     bonds=report.bonds, fracture_seconds=fracture, stages=stages, cpu=cpu,
+                     forecast=forecast is not None,
                      parked=parked, forecast_lead=(stages["detected"] - forecast.received) if forecast else 0.0)
         self._moving.append((note, event))
 
@@ -462,8 +464,10 @@ class SimNode(Prefracture, Node):
         queued (-> the world thread takes it), convert, build (the swap's bodies), handover (the rest of the swap's
         tick: clock, poses, the real-time pacing), first_step (the world's step itself). A forecast contact
         (``forecast`` true) had its answer ``forecast_lead`` s before it and ``parked`` bodies built: answered,
-        queued and convert are then ~0 and build is giving the parked bodies their motion plus building the rest."""
-        now = time.monotonic()
+        queued and convert are then ~0 and build is giving the parked bodies their motion plus building the rest.
+        ``cpu`` (s): the world thread's own CPU time in build and first_step (on a shared machine the stages' wall
+        time also holds the time the thread waited for a core)."""
+        now, cpu = time.monotonic(), time.thread_time()
         self._announce()                               # forecast contacts: out on `contacts` now (prefracture.py)
         for note, event in self._moving:
             self.get_logger().info(note)
@@ -476,6 +480,8 @@ class SimNode(Prefracture, Node):
                 mark = previous if mark is None else mark
                 stages[name] = mark - previous
                 previous = mark
+            if "first_step" in event["cpu"]:
+                event["cpu"]["first_step"] += cpu
             event.update(stages=stages, latency=now - t["detected"])
             self.event("swap", **event)
         self._moving.clear()
