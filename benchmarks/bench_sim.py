@@ -18,11 +18,11 @@
    process actually receives, and the latency from the contact to the shards moving in the world (the end
    of their first step), with the sim's stages: sent (contact found -> ContactEvent out), answered (-> its
    ShardArray in; the fracture node's own compute time is given apart), queued (-> the world thread takes
-   it), convert, build (the swap's bodies), first_step. The ball is thrown level from --lead s of flight
-   (default 1.9 s, inside the sim's 2 s forecast horizon) to the demo's contact point at 30 m/s: with the
-   forecast on (the sim's default, pre-fracture) the shards are asked for and parked during the flight, and
-   build is then giving the parked bodies their motion (and building those not parked in time); the same run
-   with forecast:=false gives the path without it.
+   it), convert, build (the swap's bodies), handover (the rest of that tick), first_step. The ball is thrown
+   level from --lead s of flight (default 1.9 s, inside the sim's 2 s forecast horizon) to the demo's contact
+   point at 30 m/s: with the forecast on (the sim's default, pre-fracture) the shards are asked for and parked
+   during the flight, and build is then giving the parked bodies their motion (and building those not parked
+   in time); the same run with forecast:=false gives the path without it.
    Latency at the issue's shard counts (about 300, 1,300 and 3,200: patterns 10 x 6, 32 x 16 and 91 x 46 break
    the window into 294, 1,314 and 3,131 shards under that throw): both nodes as processes, in real time and in
    lockstep, with the forecast and without it, the four modes in ABBA order (--latency-passes passes, forwards
@@ -265,6 +265,7 @@ def delivered(radials: int, concentrics: int, domain: int, tmp: pathlib.Path, se
         rate = len(window) / seconds if seconds > 0 else 0.0
         if swap.get("forecast") and seconds > 0:
             print(f"[bench]   the forecast's answer came {swap['forecast_lead']:.3f} s before the contact", flush=True)
+        delivered.cpu = swap.get("cpu", {})             # the world thread's CPU time in build and first_step
         return rate, swap["latency"], swap["shards"], swap["stages"], swap["fracture_seconds"], swap.get("parked", 0)
     finally:
         node.destroy_node()
@@ -294,7 +295,9 @@ def latencies(patterns, domain: int, tmp: pathlib.Path, lead: float, passes: int
                 runs[label].append((seconds, shards, stages, fracture, parked))
                 print(f"[bench] latency {radials} x {concentrics}, {label}: {shards} shards, {1000 * seconds:.0f} ms ("
                       + ", ".join(f"{k} {1000 * v:.0f}" for k, v in stages.items())
-                      + f" ms; fracture {1000 * fracture:.0f} ms; {parked} parked)", flush=True)
+                      + f" ms; fracture {1000 * fracture:.0f} ms; {parked} parked; world thread CPU "
+                      + ", ".join(f"{k} {1000 * v:.0f}" for k, v in getattr(delivered, "cpu", {}).items()) + " ms)",
+                      flush=True)
         row = {}
         for label, rows in runs.items():
             names = rows[0][2].keys()

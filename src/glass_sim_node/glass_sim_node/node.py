@@ -113,7 +113,7 @@ class SimNode(Prefracture, Node):
         self._arrived: dict[int, ShardArray] = {}
         self._received: dict[int, float] = {}          # contact id -> wall clock s its shards arrived
         self._stages: dict[int, dict] = {}              # contact id -> wall clock s of each stage so far
-        self._moving: list[tuple[int, dict]] = []      # swaps whose first step is still to come: (id, event)
+        self._moving: list[tuple[str, dict]] = []      # swaps whose first step is still to come: (log line, event)
         self._waiting: dict[int, object] = {}          # contact id -> world Contact
         self._wake = threading.Event()
         self._paused = bool(self.get_parameter("start_paused").value)
@@ -125,6 +125,7 @@ class SimNode(Prefracture, Node):
         self._shard_sets: dict[int, object] = {}
         self._real_time = bool(self.get_parameter("real_time").value)
         self._energy_available = self._energy_max = self._energy_last = 0.0    # J, since the first swap
+        self._energy_swapped = (-1, 0.0)                # (world step, J) the last swap measured the energy at
         self._apply_rates(self.get_parameter("pose_rate").value, self.get_parameter("marker_rate").value)
         self._wall_start = time.monotonic()
         self._gc_window = SwapWindow()                  # no garbage collection from shards in to their first step
@@ -244,6 +245,7 @@ class SimNode(Prefracture, Node):
                 self._markers.clear()
                 self._shard_sets.clear()
                 self._energy_available = self._energy_max = self._energy_last = 0.0
+                self._energy_swapped = (-1, 0.0)
                 self.done.clear()
                 self._wall_start = time.monotonic()
                 self.scene_pub.publish(scene_to_msg(self._scene_bodies, self.world.time))
@@ -267,8 +269,13 @@ class SimNode(Prefracture, Node):
     def tick(self, real_time: bool = False) -> None:
         """One physics step and everything the node does with it: contacts, swaps, /clock, poses, markers."""
         world = self.world
+        if self._moving:                               # the shards' first step starts now
+            stepping, cpu = time.monotonic(), time.thread_time()
+            for _, event in self._moving:
+                event["stages"].setdefault("stepping", stepping)
+                event["cpu"].setdefault("first_step", -cpu)
         contacts = world.step()
-        if self._moving:
+        if self._moving or self._announcing:
             self._report_moving()
         for contact in contacts:
             self._on_contact(contact, real_time)
@@ -289,7 +296,9 @@ class SimNode(Prefracture, Node):
     def _publish_poses(self) -> None:
         read = self.world.read_poses()                   # every body's pose, read once for both
         if self._energy_available:                       # the energy budget, sampled at every pose message
-            self._energy_last = self.world.energy(read)
+            # at a swap's own step the swap measured it already (nothing moved since)
+            known = self._energy_swapped if self._energy_swapped[0] == self.world.steps else None
+            self._energy_last = known[1] if known is not None else self.world.energy(read=read)
             self._energy_max = max(self._energy_max, self._energy_last)
         ids, index, poses = self.world.shard_poses(read)
         imp_ids, imp_poses = self.world.impactor_poses()
@@ -314,6 +323,7 @@ class SimNode(Prefracture, Node):
 
     def _on_contact(self, contact, real_time: bool) -> None:
         world = self.world
+        self._energy_swapped = (-1, 0.0)              # a bounce or a hold changes what a swap measured
         speed = float(abs(np.dot(contact.velocity, contact.normal)))
         self._void_on_parameter_change()
         forecast = world.forecast_for(contact)        # pre-fracture: the forecast of this contact, if it holds
@@ -385,6 +395,7 @@ class SimNode(Prefracture, Node):
                 contact.resend = time.monotonic() + RESEND_INTERVAL
 
     def _finish(self, contact_id: int, contact, arrived, timeout: float, forecast=None) -> None:
+        self._energy_swapped = (-1, 0.0)
         with self._lock:
             self._waiting.pop(contact_id, None)
             self._arrived.pop(contact_id, None)       # a second copy (the forecast's answer and the topic's)
@@ -419,18 +430,19 @@ class SimNode(Prefracture, Node):
             shards, parked = forecast.shards, forecast.parked
         else:
             shards = shard_set_from_msg(arrived)
-        stages["converted"] = time.monotonic()
+        stages["converted"], cpu = time.monotonic(), time.thread_time()
         report = self.world.swap(contact, shards, parked=forecast if parked else None)
-        stages["built"] = time.monotonic()
+        stages["built"], cpu = time.monotonic(), {"build": time.thread_time() - cpu}
         # each later swap brings its impactor's energy and its pane's height on top of what the world holds
         # a later swap adds its pane's height: every impactor's energy is in the world from the start
         self._energy_available = (self._energy_available + report.energy_pane if self._energy_available
                                   else report.energy_available)
         self._energy_max = max(self._energy_max, report.energy_after)
+        self._energy_swapped = (self.world.steps, report.energy_after)
         self._shard_sets[contact_id] = shards
         p = arrived.parameters
-        self.get_logger().info(f"contact {contact_id}: swapped '{contact.pane.id}' for {report.shards} shards "
-                               f"({report.held} held by the frame); momentum error {100 * report.momentum_error:.3g} %")
+        note = (f"contact {contact_id}: swapped '{contact.pane.id}' for {report.shards} shards ({report.held} held by "
+                f"the frame); momentum error {100 * report.momentum_error:.3g} %")      # logged after the first step
         fracture = float(arrived.derive_seconds + arrived.pattern_seconds + arrived.fracture_seconds
                          + arrived.pieces_seconds)
         event = dict(time=round(self.world.time, 6), contact_id=contact_id, pane=contact.pane.id, shards=report.shards,
@@ -441,27 +453,36 @@ class SimNode(Prefracture, Node):
                      momentum_kept=report.measured_kept.tolist(), momentum_error=report.momentum_error,
                      impactor_velocity_after=report.transfer.impactor_velocity.tolist(),
                      energy_available=report.energy_available, energy_after=report.energy_after,
-                     bonds=report.bonds, fracture_seconds=fracture, stages=stages, forecast=forecast is not None,
+                     bonds=report.bonds, fracture_seconds=fracture, stages=stages, cpu=cpu,
+                     forecast=forecast is not None,
                      parked=parked, forecast_lead=(stages["detected"] - forecast.received) if forecast else 0.0)
-        self._moving.append((contact_id, event))
+        self._moving.append((note, event))
 
     def _report_moving(self) -> None:
         """The swap events of shards that have now taken their first step: ``latency`` (s) from the contact to
         the shards moving in the world, and ``stages`` (s each): sent (contact found -> ContactEvent out, with
         discovery), answered (-> ShardArray in: the fracture node's own ``fracture_seconds`` plus both wires),
-        queued (-> the world thread takes it), convert, build (the swap's bodies), first_step. A forecast contact
+        queued (-> the world thread takes it), convert, build (the swap's bodies), handover (the rest of the swap's
+        tick: clock, poses, the real-time pacing), first_step (the world's step itself). A forecast contact
         (``forecast`` true) had its answer ``forecast_lead`` s before it and ``parked`` bodies built: answered,
-        queued and convert are then ~0 and build is giving the parked bodies their motion plus building the rest."""
-        now = time.monotonic()
-        for _, event in self._moving:
+        queued and convert are then ~0 and build is giving the parked bodies their motion plus building the rest.
+        ``cpu`` (s): the world thread's own CPU time in build and first_step (on a shared machine the stages' wall
+        time also holds the time the thread waited for a core)."""
+        now, cpu = time.monotonic(), time.thread_time()
+        self._announce()                               # forecast contacts: out on `contacts` now (prefracture.py)
+        for note, event in self._moving:
+            self.get_logger().info(note)
             t = event["stages"]
             marks = [("sent", t.get("sent")), ("answered", t.get("received") or t["taken"]), ("queued", t["taken"]),
-                     ("convert", t["converted"]), ("build", t["built"]), ("first_step", now)]
+                     ("convert", t["converted"]), ("build", t["built"]), ("handover", t.get("stepping")),
+                     ("first_step", now)]
             previous, stages = t["detected"], {}
             for name, mark in marks:
                 mark = previous if mark is None else mark
                 stages[name] = mark - previous
                 previous = mark
+            if "first_step" in event["cpu"]:
+                event["cpu"]["first_step"] += cpu
             event.update(stages=stages, latency=now - t["detected"])
             self.event("swap", **event)
         self._moving.clear()
