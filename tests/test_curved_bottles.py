@@ -8,11 +8,12 @@ import math
 
 import numpy as np
 import pytest
+import shapely
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from glass_fracture_node.core import dicing, run
+from glass_fracture_node.core import dicing, joints, run
 from glass_fracture_node.core.curved import CurvedContact, CurvedPane
 from glass_fracture_node.core.curved_shards import pane_volume
 from glass_fracture_node.core.surface import sphere_globe
@@ -50,13 +51,18 @@ def no_overlap_by_the_seam(result, shards, rng_seed: int = 2) -> None:
 
 # ---------------------------------------------------------------- chemically strengthened
 
-def test_chemically_strengthened_bottle_fragments_all_over_its_seamed_chart():
-    """It used to fragment in the impact's polar chart only, the far side one shard: now the whole bottle, cut
-    open along its seam, with the flat pane's exponential areas on the glass."""
+@pytest.fixture(scope="module")
+def chemical_bottle():
     contact = bottle_contact("aluminosilicate_chem")
     contact.pane.thickness = 0.002
     contact.velocity = 0.5 * np.asarray(contact.velocity)
-    result = run(contact, BREAKS)
+    return run(contact, BREAKS)
+
+
+def test_chemically_strengthened_bottle_fragments_all_over_its_seamed_chart(chemical_bottle):
+    """It used to fragment in the impact's polar chart only, the far side one shard: now the whole bottle, cut
+    open along its seam, with the flat pane's exponential areas on the glass."""
+    result = chemical_bottle
     chart = result.layout.chart
     assert chart.seam is not None and chart.inside.all()
     assert not any("polar chart" in note for note in result.notes)
@@ -67,6 +73,51 @@ def test_chemically_strengthened_bottle_fragments_all_over_its_seamed_chart():
     far = shards.centroid[:, 0] < -0.02                         # the impact is at x = +0.035
     assert far.sum() > 300 and shards.area[far].max() < 10 * result.parameters["fragment_area"]
     no_overlap_by_the_seam(result, shards)
+
+
+def seam_points(chart, k: int = 400) -> np.ndarray:
+    """``k`` points evenly along the seam ``chart`` was cut open along, on the mid-surface (m)."""
+    ends = chart.surface.vertices[chart.seam]
+    length = np.linalg.norm(ends[:, 1] - ends[:, 0], axis=1)
+    cum = np.r_[0.0, np.cumsum(length)]
+    s = (np.arange(k) + 0.5) * cum[-1] / k
+    e = np.clip(np.searchsorted(cum, s) - 1, 0, len(length) - 1)
+    return ends[e, 0] + ((s - cum[e]) / length[e])[:, None] * (ends[e, 1] - ends[e, 0])
+
+
+def on_cracks(shards, points: np.ndarray, within: float) -> np.ndarray:
+    """(P,) bool: the points within ``within`` m of a crack face of any shard."""
+    import trimesh.triangles
+    from glass_fracture_api.enums import FaceKind
+    owner = np.repeat(np.arange(len(shards)), np.diff(np.r_[shards.triangle_offsets, len(shards.triangles)]))
+    tris = shards.triangles.astype(np.int64) + shards.vertex_offsets.astype(np.int64)[owner][:, None]
+    corners = shards.vertices[tris[shards.face_kinds == FaceKind.CRACK]]
+    centre = corners.mean(axis=1)
+    reach = float(np.linalg.norm(corners - centre[:, None], axis=2).max()) + within
+    out = np.zeros(len(points), bool)
+    for i, near in enumerate(cKDTree(centre).query_ball_point(points, reach)):
+        if near:
+            closest = trimesh.triangles.closest_point(corners[near], np.repeat(points[i:i + 1], len(near), axis=0))
+            out[i] = np.linalg.norm(closest - points[i], axis=1).min() < within
+    return out
+
+
+def test_chemically_strengthened_bottle_has_no_crack_along_its_seam(chemical_bottle):
+    """The seam is no crack: the fragments are pieces of the glass glued across it, and a crack that reaches it goes
+    on on its other side (it was the boundary of every fragment along it, a straight crack from the mouth to the
+    base's centre: 99 to 100 % of its length within 0.5 mm of a crack face, against 28 to 35 % of a meridian's).
+    The seam is as much crack as a meridian elsewhere on the bottle (the seam turned about the bottle's axis)."""
+    result = chemical_bottle
+    points = seam_points(result.layout.chart)
+    seam_share = float(on_cracks(result.shards, points, 5e-4).mean())
+    meridians = []
+    for angle in (1.0, 2.5, 4.0):
+        c, s = math.cos(angle), math.sin(angle)
+        turned = points @ np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]).T
+        meridians.append(float(on_cracks(result.shards, turned, 5e-4).mean()))
+    meridian_share = float(np.mean(meridians))
+    assert 0.1 < meridian_share < 0.6                            # cracks do cross meridians
+    assert seam_share < 1.3 * meridian_share, (seam_share, meridians)
 
 
 def test_chemically_strengthened_lamp_globe_areas_are_exponential():
@@ -138,7 +189,15 @@ def test_laminated_bottle_joints_bond_shards_of_both_plies_on_both_sides(laminat
     assert joints.area.min() > 0.0 and np.all(np.isfinite(joints.pivot))
 
 
-def test_laminated_tempered_bottle_dices_both_plies_on_one_seam_and_hangs_together():
+def test_laminated_tempered_bottle_dices_both_plies_on_one_seam_and_hangs_together(monkeypatch):
+    from glass_fracture_node.core import curved_joints
+    seen = {}
+    found = curved_joints.seam_neighbours
+
+    def record(polygons, ply, common):
+        seen.update(polygons=polygons, ply=ply, common=common, pairs=found(polygons, ply, common))
+        return seen["pairs"]
+    monkeypatch.setattr(curved_joints, "seam_neighbours", record)
     contact = bottle_contact("laminated_tempered")
     contact.pane.thickness = 0.007
     result = run(contact, BREAKS)
@@ -156,6 +215,56 @@ def test_laminated_tempered_bottle_dices_both_plies_on_one_seam_and_hangs_togeth
     assert len(bonded) > 0.9 * n and len(np.unique(label[bonded])) == 1
     far = bonded[shards.centroid[bonded, 0] < -0.02]
     assert set(lam.ply[far].tolist()) == {0, 1}
+    # shards of one ply either side of the seam where it is a crack: found, though their polygons lie apart in
+    # the chart, and tied by the sheet as shards either side of any crack are (the joints used to miss them)
+    across = seam_cracks(result)
+    polygons, pairs = seen["polygons"], seen["pairs"]
+    apart = [(a, b) for a, b in across if not shapely.dwithin(polygons[a], polygons[b], 2e-4)]
+    assert len(apart) >= 3
+    listed = {(min(a, b), max(a, b)) for a, b in zip(pairs[0].tolist(), pairs[1].tolist())}
+    assert set(apart) <= listed
+    assert np.all(pairs[2] > 0.0) and np.all(np.isfinite(pairs[3])) and np.all(np.isfinite(pairs[4]))
+    a, b = apart[0]
+    two = polygons[[a, b]]
+    tied = joints.joints(two, np.zeros(2, np.int64), lam.ply_z, lam.interlayer_z, lam.interlayer_thickness,
+                         np.arange(2), np.zeros(2, np.int64), shapely.area(two),
+                         neighbours=curved_joints.seam_neighbours(two, np.zeros(2, np.int64), seen["common"]))
+    assert len(tied) == 1 and {int(tied.a[0]), int(tied.b[0])} == {0, 1}
+    alone = joints.joints(two, np.zeros(2, np.int64), lam.ply_z, lam.interlayer_z, lam.interlayer_thickness,
+                          np.arange(2), np.zeros(2, np.int64), shapely.area(two))
+    assert len(alone) == 0
+
+
+def seam_cracks(result, k: int = 160, rng_seed: int = 3) -> set:
+    """Pairs (a < b) of shards of one ply either side of its seam, found from the shard solids by winding numbers:
+    points 0.1 mm either side of it through the ply's middle, each in one shard, at two places or more (one is
+    also a crack's crossing of the seam: the shards there may meet at a point only)."""
+    lam, shards = result.laminate, result.shards
+    rng = np.random.default_rng(rng_seed)
+    seen: dict = {}
+    for ply, chart in enumerate(result.layout.ply_charts):
+        ends = chart.surface.vertices[chart.seam]
+        pick = rng.integers(len(ends), size=k)
+        mid = ends[pick, 0] + rng.uniform(0.05, 0.95, (k, 1)) * (ends[pick, 1] - ends[pick, 0])
+        normal = chart.normals[chart.seam[pick, 0]]
+        side = np.cross(ends[pick, 1] - ends[pick, 0], normal)
+        side /= np.linalg.norm(side, axis=1)[:, None]
+        mine = np.nonzero(lam.ply == ply)[0]
+        inside = []
+        for offset in (1e-4, -1e-4):
+            points = mid + offset * side
+            which = np.full(k, -1)
+            for i in mine:
+                if np.linalg.norm(shards.centroid[i] - points, axis=1).min() > 0.015:
+                    continue
+                w = winding_sums(points, [shards.mesh(int(i))], shards.centroid[[i]])
+                which[np.abs(w - 1.0) < 1e-6] = i
+            inside.append(which)
+        left, right = inside
+        ok = (left >= 0) & (right >= 0) & (left != right)
+        for a, b in zip(left[ok].tolist(), right[ok].tolist()):
+            seen[min(a, b), max(a, b)] = seen.get((min(a, b), max(a, b)), 0) + 1
+    return {pair for pair, count in seen.items() if count >= 2}
 
 
 def test_laminated_bottle_struck_on_its_base_fills_both_plies():

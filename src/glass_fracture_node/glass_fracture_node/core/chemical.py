@@ -66,22 +66,28 @@ def fragments(polygon: shapely.Polygon, mean_area: float, rng: np.random.Generat
         chosen = pieces[split]
         if len(chosen) == 0:
             continue
-        x0, y0, x1, y1 = bounds = shapely.bounds(chosen).T
-        if sample is None:
-            px = rng.uniform(x0, x1)
-            py = rng.uniform(y0, y1)
-        else:
-            px, py = sample(chosen, bounds, rng)
-        theta = rng.uniform(0.0, math.pi, len(chosen))
-        reach = 2.0 * np.hypot(x1 - x0, y1 - y0) + 1e-9
-        tx, ty = np.cos(theta) * reach, np.sin(theta) * reach
-        nx, ny = -ty, tx
-        ring = np.stack([np.stack([px + tx, py + ty], 1), np.stack([px - tx, py - ty], 1),
-                         np.stack([px - tx + nx, py - ty + ny], 1), np.stack([px + tx + nx, py + ty + ny], 1)], 1)
-        halves = shapely.polygons(ring)
-        one = shapely.intersection(chosen, halves)
-        other = shapely.difference(chosen, halves)
-        parts = dicing.polygon_parts(np.concatenate([one, other]))
+        parts = split_pieces(chosen, rng, sample)
         pieces = np.concatenate([pieces[~split], parts])
         areas = np.concatenate([areas[~split], area_of(parts)])
     return pieces
+
+
+def split_pieces(chosen: np.ndarray, rng: np.random.Generator, sample: Callable | None = None) -> np.ndarray:
+    """The parts of polygons ``chosen``, each split by a straight crack through a point drawn by ``sample``
+    (default: uniform in its bounding box) at a uniform angle (:func:`fragments`)."""
+    x0, y0, x1, y1 = bounds = shapely.bounds(chosen).T
+    if sample is None:
+        px = rng.uniform(x0, x1)
+        py = rng.uniform(y0, y1)
+    else:
+        px, py = sample(chosen, bounds, rng)
+    theta = rng.uniform(0.0, math.pi, len(chosen))
+    reach = 2.0 * np.hypot(x1 - x0, y1 - y0) + 1e-9
+    tx, ty = np.cos(theta) * reach, np.sin(theta) * reach
+    nx, ny = -ty, tx
+    ring = np.stack([np.stack([px + tx, py + ty], 1), np.stack([px - tx, py - ty], 1),
+                     np.stack([px - tx + nx, py - ty + ny], 1), np.stack([px + tx + nx, py + ty + ny], 1)], 1)
+    halves = shapely.polygons(ring)
+    one = shapely.intersection(chosen, halves)
+    other = shapely.difference(chosen, halves)
+    return dicing.polygon_parts(np.concatenate([one, other]))

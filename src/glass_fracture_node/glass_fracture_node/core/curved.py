@@ -236,7 +236,7 @@ def run_curved(contact: CurvedContact, overrides: Mapping[str, float] | None = N
         say(f"chemically strengthened curved pane: {len(frag.faces)} fragments")
         notes += frag.notes
         t2 = time.perf_counter()
-        shards = shards_on_surface(frag.chart, frag.faces, h, rho, pane.solid)
+        shards = shards_on_surface(frag.chart, frag.faces, h, rho, pane.solid, groups=frag.groups)
         cracks = CrackPattern([], np.zeros(0, np.uint8), frag.chart.uv[source], headings=np.zeros(0))
         patterns = [cracks]
         release = np.zeros(len(shards))

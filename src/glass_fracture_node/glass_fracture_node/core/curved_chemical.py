@@ -11,8 +11,8 @@ target count, and each crack's point is drawn uniformly over the glass in the pi
 area scale), as the flat pane's is uniformly over the plane. So the areas on the glass are the exponential
 ones even where the chart's scale varies 300-fold (a lamp globe). A crack is straight in the chart (angles are
 the glass's, a conformal map keeps them); where the scale changes much across a fragment it bends on the glass,
-and a note says so. On a seamed chart the seam is the fragments' boundary as the rim is (their areas follow
-the law all the same; the seam is a crack along the bottle's far side).
+and a note says so. On a seamed chart the seam is no boundary: a fragment over it is its parts either side, glued,
+and a crack that reaches it goes on across it (:mod:`.seam_pieces`); its parts become one shard.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ import dataclasses
 import numpy as np
 import shapely
 
-from . import chemical, clip
+from . import chemical, clip, seam_pieces
 from .chart import Chart, _triangle_adjacency
 from .errors import FractureError
 from .faces import merge_slivers
@@ -45,6 +45,7 @@ class FragmentLayout:
     chart: Chart
     faces: np.ndarray               # (n,) shapely Polygons in ``chart`` (m), counter-clockwise
     notes: list[str]
+    groups: np.ndarray | None = None  # (n,) on a seamed chart: the piece of each face (its faces are one shard)
 
 
 def fragment(log_chart: Chart, flat: Chart | None, mean_area: float, min_area: float, rng: np.random.Generator,
@@ -122,9 +123,13 @@ def fragment(log_chart: Chart, flat: Chart | None, mean_area: float, min_area: f
         return px, py
 
     total = float(layout.surface.triangle_areas()[inside].sum())
-    faces = chemical.fragments(layout.polygon, mean_area, rng, on_glass, total, sample)
-    faces = shapely.orient_polygons(merge_slivers(faces, min_area), exterior_cw=False)
-    return FragmentLayout(layout, faces, notes)
+    if layout.seam is None:
+        faces = chemical.fragments(layout.polygon, mean_area, rng, on_glass, total, sample)
+        faces, groups = merge_slivers(faces, min_area), None
+    else:                                               # pieces glued across the seam, cracks on across it
+        faces, groups = seam_pieces.fragments(layout, mean_area, rng, on_glass, total, sample)
+        faces, groups = seam_pieces.merge_small(faces, groups, min_area)
+    return FragmentLayout(layout, shapely.orient_polygons(faces, exterior_cw=False), notes, groups)
 
 
 def scale_change(layout: Chart, mean_area: float) -> float:

@@ -30,6 +30,7 @@ from .curved_shards import beyond_pieces
 from .errors import FractureError
 from .flatten import whole
 from .joints import Joints
+from .seam_pieces import GLUE, Seam
 
 
 def common_chart(mid_chart: Chart, label: str = "pane") -> tuple[Chart, bool]:
@@ -76,6 +77,29 @@ def ply_polygons(layout, n_shards: int, common: Chart, covers: bool) -> np.ndarr
     return out
 
 
+def seam_neighbours(polygons: np.ndarray, ply: np.ndarray, common: Chart) -> tuple[np.ndarray, ...]:
+    """Shards of one ply either side of the seam ``common`` is cut open along, where it is a crack between them
+    (the two sides lie apart in the chart, so their polygons do not meet there): (a, b, crack length in the chart
+    (m), x, y of its middle on the seam's first side), one row per stretch of seam they share."""
+    seam = Seam.of(common)
+    parts, owner = shapely.get_parts(polygons, return_index=True)
+    poly, side, lo, hi = seam.stretches(parts)
+    poly = owner[poly]
+    zero, one = np.nonzero(side == 0)[0], np.nonzero(side == 1)[0]
+    start = np.maximum(lo[zero][:, None], lo[one][None])
+    end = np.minimum(hi[zero][:, None], hi[one][None])
+    i, j = np.nonzero(end - start > GLUE)
+    a, b = poly[zero[i]], poly[one[j]]
+    keep = (a != b) & (ply[a] == ply[b])
+    a, b, start, end = a[keep], b[keep], start[i, j][keep], end[i, j][keep]
+    middle = 0.5 * (start + end)
+    k = np.minimum(middle.astype(np.int64), seam.edges - 1)
+    first = seam.sides[0]
+    at = first[k] + (middle - k)[:, None] * (first[k + 1] - first[k])
+    length = (end - start) * np.linalg.norm(first[k + 1] - first[k], axis=1)
+    return a, b, length, at[:, 0], at[:, 1]
+
+
 def area_scale(common: Chart, xy: np.ndarray) -> np.ndarray:
     """Surface area per chart area (1) at chart points ``xy`` (K, 2), from the triangle holding each."""
     tris = common.surface.triangles
@@ -112,7 +136,8 @@ def curved_joints(layouts: list, shards: list, mid_chart: Chart, ply: np.ndarray
     found = flat_joints.joints(polygons, ply, ply_z, sheet_z, sheet_thickness, idx, bond_sheet, bonded, intact, hole,
                                float(getattr(material, "interlayer_tensile_strength", 0.0)),
                                float(getattr(material, "interlayer_shear_modulus", 0.0)),
-                               float(getattr(material, "interlayer_elongation", 0.0)))
+                               float(getattr(material, "interlayer_elongation", 0.0)),
+                               seam_neighbours(polygons, ply, common) if common.seam is not None else None)
     if not len(found):
         return found, notes
     # chart units to the glass's: overlaps scale with the area scale, bridges (per crack length) with its root

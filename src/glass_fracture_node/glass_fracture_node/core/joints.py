@@ -90,12 +90,15 @@ def _pairs_centroids(first: np.ndarray, second: np.ndarray, cut, weight: np.ndar
 def joints(polygons: np.ndarray, ply: np.ndarray, ply_z: np.ndarray, sheet_z: np.ndarray, sheet_thickness: float,
            bond_shard: np.ndarray, bond_sheet: np.ndarray, bond_area: np.ndarray, intact: bool = True,
            hole: np.ndarray | None = None, tensile_strength: float = 0.0, shear_modulus: float = 0.0,
-           elongation: float = 0.0) -> Joints:
+           elongation: float = 0.0, neighbours: tuple | None = None) -> Joints:
     """The joints of a broken laminate (module doc).
 
     ``polygons`` (n,) the shards' faces in the pane plane (m); ``ply`` (n,) their plies; ``ply_z`` (plies, 2)
     and ``sheet_z`` (sheets, 2) z ranges (m); the bonds (shard, sheet, area m^2) as in the ShardArray;
     ``hole`` (k, 2) the tear's ring (m). Material values 0 take the PVB defaults of this module.
+    ``neighbours``: more shards of one ply across a crack that their polygons do not show (a curved pane's chart
+    cut open along a seam that is a crack: the two sides lie apart in the chart), as (a, b, crack length m, x, y
+    of the crack's middle).
     """
     n = len(polygons)
     if n == 0 or not len(sheet_z) or not len(bond_shard):
@@ -134,7 +137,7 @@ def joints(polygons: np.ndarray, ply: np.ndarray, ply_z: np.ndarray, sheet_z: np
                           a_ok, sigma * t_i * np.sqrt(a_ok), g * a_ok / t_i, np.full(len(a_ok), eps * t_i),
                           g * a_ok * a_ok / (2.0 * np.pi * t_i)))
     cross = sum(len(j) for j in out)
-    out += _bridges(polys, ply, share, free, sheet_z, t_i, h, sigma, g, eps)
+    out += _bridges(polys, ply, share, free, sheet_z, t_i, h, sigma, g, eps, neighbours)
     if not out:
         return no_joints()
     every = Joints(*(np.concatenate([getattr(j, f.name) for j in out]) for f in dataclasses.fields(Joints)))
@@ -167,21 +170,28 @@ def spanning_tree(a: np.ndarray, b: np.ndarray, weight: np.ndarray, n: int) -> n
     return np.array(sorted(keep), dtype=np.int64)
 
 
-def _bridges(polys, ply, share, free, sheet_z, t_i: float, h: float, sigma: float, g: float, eps: float
-             ) -> list[Joints]:
-    """Joints between neighbouring shards of one ply, across the crack the sheet bridges (module doc)."""
+def _bridges(polys, ply, share, free, sheet_z, t_i: float, h: float, sigma: float, g: float, eps: float,
+             neighbours: tuple | None = None) -> list[Joints]:
+    """Joints between neighbouring shards of one ply, across the crack the sheet bridges (module doc);
+    ``neighbours`` as :func:`joints` takes them."""
     n = len(polys)
     sheets = len(sheet_z)
     qa, qb = shapely.STRtree(polys).query(polys, predicate="dwithin", distance=NEIGHBOUR_GAP)
     keep = (qa < qb) & (ply[qa] == ply[qb]) & ~free[qa] & ~free[qb]
     qa, qb = qa[keep], qb[keep]
-    if not len(qa):
+    if not len(qa) and (neighbours is None or not len(neighbours[0])):
         return []
     grown = shapely.buffer(polys, 0.5 * NEIGHBOUR_GAP, quad_segs=2)
     cut = shapely.intersection(grown[qa], grown[qb])
     a_cut = shapely.area(cut)
     ok = a_cut > 0.0
     a_idx, b_idx, total, cx, cy = _pairs_centroids(qa[ok], qb[ok], cut[ok], a_cut[ok], n)
+    if neighbours is not None and len(neighbours[0]):
+        na, nb, length, nx, ny = (np.asarray(v) for v in neighbours)
+        na, nb = np.minimum(na, nb).astype(np.int64), np.maximum(na, nb).astype(np.int64)
+        new = (na != nb) & (ply[na] == ply[nb]) & ~free[na] & ~free[nb] & ~np.isin(na * n + nb, a_idx * n + b_idx)
+        a_idx, b_idx = np.r_[a_idx, na[new]], np.r_[b_idx, nb[new]]
+        total, cx, cy = np.r_[total, length[new] * NEIGHBOUR_GAP], np.r_[cx, nx[new]], np.r_[cy, ny[new]]
     sheet = np.minimum(ply[a_idx], sheets - 1)            # the sheet this ply lies on (ply 0: sheet 0)
     length = total / NEIGHBOUR_GAP * np.minimum(share[a_idx, sheet], share[b_idx, sheet])   # m of crack bridged
     ok = length > 0.0
