@@ -28,6 +28,8 @@ from . import chemical, dicing
 from .chart import Chart
 from .faces import shared_edges
 
+#: A piece under this many mean fragment areas keeps no crack that does not cut it through (module doc).
+SLITS = 8.0
 #: Stretches of seam (in seam edges) overlapping by less than this are not glued (a crack's two crossings,
 #: the same point of the glass up to rounding).
 GLUE = 1e-6
@@ -233,10 +235,10 @@ def fragments(chart: Chart, mean_area: float, rng: np.random.Generator, measure:
         keep = [p for i, p in enumerate(held) if not split[len(free) + i]]
         new, new_owner = free[:0], np.zeros(0, np.int64)
         if len(chosen_held):
+            # the point drawn as the flat pane's is, in one part chosen by its area on the glass
             anchors = [rng.choice(len(held[i].parts), p=held[i].areas / held[i].areas.sum()) for i in chosen_held]
             parts = np.array([held[i].parts[a] for i, a in zip(chosen_held, anchors)], dtype=object)
-            bounds = shapely.bounds(parts).T
-            px, py = sample(parts, bounds, rng)
+            px, py = sample(parts, shapely.bounds(parts).T, rng)
             theta = rng.uniform(0.0, math.pi, len(parts))
             lines = [_lines(held[i], int(a), complex(x, y), complex(math.cos(th), math.sin(th)), seam)
                      for i, a, x, y, th in zip(chosen_held, anchors, px, py, theta)]
@@ -262,7 +264,7 @@ def fragments(chart: Chart, mean_area: float, rng: np.random.Generator, measure:
             mine = new_owner == k
             kept = whole & (owner == k)
             for child in _children(np.concatenate([every[kept], new[mine]]), np.r_[every_area[kept], new_area[mine]],
-                                   seam):
+                                   seam, SLITS * mean_area):
                 if len(child.parts) == 1 and len(child.stretches[0]) == 0:
                     new_free.append(child.parts)
                     new_areas.append(child.areas)
@@ -274,10 +276,10 @@ def fragments(chart: Chart, mean_area: float, rng: np.random.Generator, measure:
     return faces, piece.astype(np.int64)
 
 
-def _lines(piece: _Piece, anchor: int, x: complex, d: complex, seam: Seam) -> list[tuple[complex, complex]]:
-    """A crack through ``x`` along ``d`` (in part ``anchor`` of a piece holding seam) as a line (point, direction)
-    in each of the piece's parts: the anchor's line, the same in a part beside one that has it, on across the seam
-    into a part glued to one that has it (:meth:`Seam.across`)."""
+def _walk(piece: _Piece, anchor: int, start, step) -> list:
+    """Something carried from part ``anchor`` of a piece holding seam to every part: ``start`` in the anchor, the
+    same in a part beside one that has it, ``step(value, side, lo, hi)`` across the seam's stretch [lo, hi] (edges)
+    from ``side`` into a part glued to one that has it. None for a part reached neither way."""
     n = len(piece.parts)
     pairs = glue_pairs(piece.stretches)
     poly, side, lo, hi = piece.stretches
@@ -285,45 +287,71 @@ def _lines(piece: _Piece, anchor: int, x: complex, d: complex, seam: Seam) -> li
     if n > 1:                                       # parts of one piece beside each other in the chart (a crack
         u, v = shapely.STRtree(piece.parts).query(piece.parts, predicate="touches")   # between them, not through)
         touching = np.stack([u, v], axis=1)
-    lines: dict[int, tuple[complex, complex]] = {anchor: (x, d)}
+    out: dict = {anchor: start}
     queue = collections.deque([anchor])
-    while queue:            # the crack's line in every part from the anchor's: the same beside it, on across the seam
+    while queue:
         i = queue.popleft()
         for j in touching[touching[:, 0] == i, 1].tolist():
-            if j not in lines:
-                lines[j] = lines[i]
+            if j not in out:
+                out[j] = out[i]
                 queue.appendleft(j)
         for j in np.unique(np.r_[pairs[pairs[:, 0] == i, 1], pairs[pairs[:, 1] == i, 0]]).tolist():
-            if j in lines:
+            if j in out:
                 continue
             mine = np.nonzero(poly == i)[0]
             theirs = np.nonzero(poly == j)[0]
             best = None
             for a in mine.tolist():
                 for b in theirs[side[theirs] != side[a]].tolist():
-                    start, end = max(lo[a], lo[b]), min(hi[a], hi[b])
-                    if end - start > GLUE and (best is None or end - start > best[2] - best[1]):
-                        best = (int(side[a]), start, end)
+                    first, last = max(lo[a], lo[b]), min(hi[a], hi[b])
+                    if last - first > GLUE and (best is None or last - first > best[2] - best[1]):
+                        best = (int(side[a]), first, last)
             if best is None:
                 continue
-            lines[j] = seam.across(*lines[i], *best)
+            out[j] = step(out[i], *best)
             queue.append(j)
-    return [lines.get(i, (x, d)) for i in range(n)]
+    return [out.get(i) for i in range(n)]
 
 
-def _children(parts: np.ndarray, areas: np.ndarray, seam: Seam) -> list[_Piece]:
-    """The pieces of a split piece's parts: the parts still glued across the seam are one piece."""
+def _lines(piece: _Piece, anchor: int, x: complex, d: complex, seam: Seam) -> list[tuple[complex, complex]]:
+    """A crack through ``x`` along ``d`` (in part ``anchor``'s frame) as a line (point, direction) in each of the
+    piece's parts: the same beside a part, on across the seam (:meth:`Seam.across`)."""
+    lines = _walk(piece, anchor, (x, d), lambda line, side, lo, hi: seam.across(*line, side, lo, hi))
+    return [line if line is not None else (x, d) for line in lines]
+
+
+def _children(parts: np.ndarray, areas: np.ndarray, seam: Seam, slits: float) -> list[_Piece]:
+    """The pieces of a split piece's parts: the parts still glued across the seam are one piece. In a piece under
+    ``slits`` m^2 on the glass, parts beside each other in the chart are one part again (module doc)."""
     stretches = seam.stretches(parts)
     comp = components(len(parts), glue_pairs(stretches))
     children = []
     for c in np.unique(comp).tolist():
         mine = np.nonzero(comp == c)[0]
+        if len(mine) > 1 and areas[mine].sum() < slits:
+            joined = _dissolve(parts[mine], areas[mine])
+            if joined is not None:
+                children.append(_Piece(*joined, seam.stretches(joined[0])))
+                continue
         keep = np.isin(stretches[0], mine)
         renumber = np.full(len(parts), -1, np.int64)
         renumber[mine] = np.arange(len(mine))
         sub = (renumber[stretches[0][keep]],) + tuple(s[keep] for s in stretches[1:])
         children.append(_Piece(parts[mine], areas[mine], sub))
     return children
+
+
+def _dissolve(parts: np.ndarray, areas: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """The parts of one piece with those beside each other in the chart unioned, and their areas; None if none are."""
+    u, v = shapely.STRtree(parts).query(parts, predicate="touches")
+    if not np.any(u < v):
+        return None
+    joined = dicing.polygon_parts(np.array([shapely.union_all(parts)], dtype=object))
+    if len(joined) == len(parts):
+        return None
+    part, into = shapely.STRtree(joined).query(shapely.point_on_surface(parts), predicate="intersects")
+    first = np.unique(part, return_index=True)[1]
+    return joined, np.bincount(into[first], weights=areas[part[first]], minlength=len(joined))
 
 
 def _snap(polygons: np.ndarray, tol: float) -> np.ndarray:
