@@ -119,14 +119,16 @@ def joints(polygons: np.ndarray, ply: np.ndarray, ply_z: np.ndarray, sheet_z: np
     if not intact and hole is not None and len(hole) >= 3:
         free = shapely.intersects(polys, shapely.Polygon(hole).buffer(TEAR_BAND * h))
     out = []
+    # shards' polygons part by part (a curved pane's shard over a seam is two polygons far apart in its chart)
+    parts, owner = shapely.get_parts(polys, return_index=True)
     for sheet, (z0, z1) in enumerate(sheet_z):
-        ia = np.nonzero((ply == sheet) & (share[:, sheet] > 0) & ~free)[0]
-        ib = np.nonzero((ply == sheet + 1) & (share[:, sheet] > 0) & ~free)[0]
+        ia = np.nonzero(((ply == sheet) & (share[:, sheet] > 0) & ~free)[owner])[0]
+        ib = np.nonzero(((ply == sheet + 1) & (share[:, sheet] > 0) & ~free)[owner])[0]
         if not len(ia) or not len(ib):
             continue
-        qa, qb = shapely.STRtree(polys[ib]).query(polys[ia], predicate="intersects")
-        pa, pb = ia[qa], ib[qb]
-        cut = shapely.intersection(polys[pa], polys[pb])
+        qa, qb = shapely.STRtree(parts[ib]).query(parts[ia], predicate="intersects")
+        pa, pb = owner[ia[qa]], owner[ib[qb]]
+        cut = shapely.intersection(parts[ia[qa]], parts[ib[qb]])
         a_cut = shapely.area(cut)
         keep = a_cut > MIN_OVERLAP
         a_idx, b_idx, total, cx, cy = _pairs_centroids(pa[keep], pb[keep], cut[keep], a_cut[keep], n)
@@ -176,13 +178,15 @@ def _bridges(polys, ply, share, free, sheet_z, t_i: float, h: float, sigma: floa
     ``neighbours`` as :func:`joints` takes them."""
     n = len(polys)
     sheets = len(sheet_z)
-    qa, qb = shapely.STRtree(polys).query(polys, predicate="dwithin", distance=NEIGHBOUR_GAP)
+    parts, owner = shapely.get_parts(polys, return_index=True)        # part by part, as in :func:`joints`
+    pa, pb = shapely.STRtree(parts).query(parts, predicate="dwithin", distance=NEIGHBOUR_GAP)
+    qa, qb = owner[pa], owner[pb]
     keep = (qa < qb) & (ply[qa] == ply[qb]) & ~free[qa] & ~free[qb]
-    qa, qb = qa[keep], qb[keep]
+    pa, pb, qa, qb = pa[keep], pb[keep], qa[keep], qb[keep]
     if not len(qa) and (neighbours is None or not len(neighbours[0])):
         return []
-    grown = shapely.buffer(polys, 0.5 * NEIGHBOUR_GAP, quad_segs=2)
-    cut = shapely.intersection(grown[qa], grown[qb])
+    grown = shapely.buffer(parts, 0.5 * NEIGHBOUR_GAP, quad_segs=2)
+    cut = shapely.intersection(grown[pa], grown[pb])
     a_cut = shapely.area(cut)
     ok = a_cut > 0.0
     a_idx, b_idx, total, cx, cy = _pairs_centroids(qa[ok], qb[ok], cut[ok], a_cut[ok], n)
