@@ -12,6 +12,13 @@ in the chart, that leaves a part over the seam at a point goes on in the glued p
 glass (the same mesh edge at the same fraction: exact, the chart being affine on each triangle), turned by that
 similarity's angle. The two sides' crossings are then one point, and a piece splits there into two whose
 stretches of seam meet at a point: no length of seam is a boundary between pieces but where a crack crosses.
+
+A crack that does not cut a piece all the way round leaves it whole, its parts either side of the crack still
+glued across the seam: a band round the bottle cut by a helix (the early, large pieces), or a crack that meets
+the seam where the similarity is only approximate. Such a crack is kept in a large piece (the next crack may cut
+it off) but not in one under :data:`SLITS` mean fragments, whose parts beside each other are unioned again: a
+flat pane's piece has no such cracks, and kept ones made the fragments along the seam a fifth smaller (the next
+crack through one cuts it in three).
 """
 
 from __future__ import annotations
