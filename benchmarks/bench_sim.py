@@ -6,8 +6,9 @@
    /clock, shard_poses at 60 Hz), alternating step by step over the same falling shards; the ratio is
    the node's overhead (target <= 1.10), and dt / step time the real-time factor (targets >= 1.0 at
    300 shards, >= 0.3 at 1,200: the windows of ISSUE_WINDOWS, each over the first 2 s after the break, the
-   fall and the landing). Then the pile 2 s after the break: one node step's cost as a share of dt (target
-   <= 10 %). The in-process latency is fracture (with the convex pieces) plus swap. The reference patterns
+   fall and the landing). Then the pile 2 s after the break, in a world of its own stepped by the node alone: one
+   node step's cost as a share of dt (target <= 10 %), and how many shards rest, are awake, and move faster than
+   0.1 m/s. The in-process latency is fracture (with the convex pieces) plus swap. The reference patterns
    break the demo window into 666, 1,875 and some 6,000 shards (the comminution zone's chips included), so
    the issue's counts get windows of their own: the pattern of ``radials`` r and ``concentrics`` r // 2 or
    r // 2 + 1 whose shard count on the demo's contact comes nearest to the count (``--find-windows`` searches
@@ -70,6 +71,8 @@ ISSUE_WINDOWS = {300: ((9, 5), 1.0), 1200: ((33, 16), 0.3)}
 WINDOW_DRIFT = 0.10
 #: share of a step the pile may take REST_AFTER s after the break (the issue's target)
 PILE_TARGET = 0.10
+#: m/s: a shard of the pile faster than this counts as moving in the pile's figures
+PILE_MOVING = 0.1
 sys.path.insert(0, str(ROOT / "benchmarks"))
 from bench_fracture import machine  # noqa: E402
 
@@ -163,21 +166,52 @@ def overhead(radials: int, concentrics: int, sim_seconds: float):
         for k in range(int(sim_seconds / world.dt) // 2):
             for step in ((bare_step, node_step) if k % 2 == 0 else (node_step, bare_step)):
                 step()
-        # the pile 2 s after the break: what one node step costs once the shards rest
-        broke = contact.time
-        while world.time < broke + REST_AFTER:
-            node.tick()
-        rest = []
-        for _ in range(REST_STEPS):
-            node_step()
-            rest.append(tick.pop())
-        resting = len(world.resting) / max(1, report.shards)
-        return (report.shards, statistics.median(bare), statistics.median(tick), swap_s, world.dt,
-                statistics.median(rest), resting, parts)
+        flight = (report.shards, statistics.median(bare), statistics.median(tick), swap_s, world.dt)
     finally:
         node.world.close()
         node.destroy_node()
         context.try_shutdown()
+    return (*flight, *pile_at_rest(radials, concentrics, library), parts)
+
+
+def pile_at_rest(radials: int, concentrics: int, library) -> tuple[float, tuple[int, int, int]]:
+    """The pile REST_AFTER s after the break, in a world of its own stepped by the node alone (the bare steps of
+    :func:`overhead` skip the world's floor guard and rest checks, so its pile is not the node's): the median
+    node step (s) over REST_STEPS steps, and :func:`pile_state` at its start."""
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=int(os.environ.get("ROS_DOMAIN_ID", "57")))
+    node = SimNode(context=context, parameter_overrides=[
+        Parameter("scene", value=str(ROOT / "config" / "scenes" / "demo.yaml")),
+        Parameter("marker_rate", value=0.0)])
+    world = node.world
+    try:
+        while not (contacts := world.step()):
+            pass
+        contact = contacts[0]
+        msg = fracture_contact(contact_to_msg(contact, int(contact.index) + 1, 7),
+                               {"radials": radials, "concentrics": concentrics}, library)
+        world.swap(contact, shard_set_from_msg(msg))
+        while world.time < contact.time + REST_AFTER:
+            node.tick()
+        state = pile_state(world)
+        rest = []
+        for _ in range(REST_STEPS):
+            t = time.perf_counter()
+            node.tick()
+            rest.append(time.perf_counter() - t)
+        return statistics.median(rest), state
+    finally:
+        node.world.close()
+        node.destroy_node()
+        context.try_shutdown()
+
+
+def pile_state(world) -> tuple[int, int, int]:
+    """(resting, awake, moving faster than PILE_MOVING) shards of the world's shard sets."""
+    bodies = [b for s in world.shard_sets for b in s.bodies]
+    speeds = np.linalg.norm(world.body_velocities(bodies)[0], axis=1)
+    resting = sum(b in world.resting for b in bodies)
+    return resting, len(bodies) - resting, int(np.count_nonzero(speeds > PILE_MOVING))
 
 
 def delivered(radials: int, concentrics: int, domain: int, tmp: pathlib.Path, seconds: float = 3.0,
@@ -401,6 +435,8 @@ def main() -> int:
     parser.add_argument("--latency-modes", default="all", choices=("all", "forecast", "plain"),
                         help="latency modes: all four, only those with the forecast, or only the plain path "
                              "(forecast off: a contact nobody forecast), in real time and in lockstep")
+    parser.add_argument("--pile-only", action="store_true",
+                        help="only the pile at rest of each of --patterns (no flight, latency, tempered or laminated)")
     parser.add_argument("--laminated", choices=("on", "off", "only"), default="on",
                         help="the laminated tempered pane's case (default: on, after the others)")
     args = parser.parse_args()
@@ -417,6 +453,22 @@ def main() -> int:
     latency_patterns = [tuple(int(n) for n in item.split("x")) for item in args.latency_patterns.split(",") if item]
     if args.laminated == "only":
         patterns, args.tempered, args.latency_passes = [], 0.0, 0
+    if args.pile_only:
+        library = load_materials()
+        demo = yaml.safe_load((ROOT / "config" / "scenes" / "demo.yaml").read_text())
+        dt = 1.0 / float(demo["world"]["physics_rate"])
+        lines = ["| pattern | pile at rest, share of a step | pile: resting / awake / faster than "
+                 f"{PILE_MOVING:g} m/s |", "|---|---|---|"]
+        for radials, concentrics in patterns:
+            rest, (resting, awake, moving) = pile_at_rest(radials, concentrics, library)
+            print(f"[bench] {radials} x {concentrics}: {resting + awake} shards, pile at {REST_AFTER:g} s "
+                  f"{1000 * rest:.2f} ms/step = {100 * rest / dt:.1f} % of a step ({resting} resting, {awake} awake, "
+                  f"{moving} faster than {PILE_MOVING:g} m/s)", flush=True)
+            lines.append(f"| {radials} x {concentrics} | {100 * rest / dt:.1f} % | {resting} / {awake} / {moving} |")
+        pathlib.Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        pathlib.Path(args.out).write_text("\n".join(lines) + "\n")
+        print("\n".join(lines))
+        return 0
     if args.latency_only:
         patterns, args.tempered, args.laminated = [], 0.0, "off"
     out = pathlib.Path(args.out)
@@ -443,7 +495,8 @@ def main() -> int:
                   f"contact -> shards moving (in process) {1000 * swap_s:.0f} ms ("
                   + ", ".join(f"{k} {1000 * v:.0f}" for k, v in parts.items()) + " ms), "
                   f"pile at {REST_AFTER:g} s {1000 * rest:.2f} ms/step = {100 * rest / dt:.1f} % of a step "
-                  f"({100 * resting:.0f} % resting)", flush=True)
+                  f"({resting[0]} resting, {resting[1]} awake, {resting[2]} faster than {PILE_MOVING:g} m/s)",
+                  flush=True)
             runs = {True: (float("nan"), float("nan"), {}), False: (float("nan"), float("nan"), {})}
             for forecast in ((True, False) if args.processes == "on" else ()):
                 rate, latency, _, stages, fracture, parked = delivered(radials, concentrics, domain, pathlib.Path(tmp),
@@ -456,7 +509,7 @@ def main() -> int:
                       f"{1000 * fracture:.0f} ms; {parked} bodies parked ahead)", flush=True)
             rate, latency, stages = runs[True]
             rows.append((radials, concentrics, shards, bare, tick, dt, rate, latency, swap_s, rest, stages,
-                         runs[False][1], runs[False][2]))
+                         runs[False][1], runs[False][2], resting))
         if args.latency_passes > 0:
             timed = latencies(latency_patterns, domain, pathlib.Path(tmp), args.lead, args.latency_passes, modes)
     lines = [] if not rows else [
@@ -465,14 +518,19 @@ def main() -> int:
              "medians over single steps taken in ABBA order (bare, node, node, bare, ...); the pile "
              f"{REST_AFTER:g} s after the break: median of {REST_STEPS} node steps.", "",
              "| pattern | shards | bare pybullet ms/step | node ms/step | overhead ratio | real-time factor "
-             "| pile at rest, share of a step | contact -> shards in world, in process ms "
+             f"| pile at rest, share of a step | pile: resting / awake / faster than {PILE_MOVING:g} m/s "
+             "| contact -> shards in world, in process ms "
              "| shard_poses delivered (asked 60 Hz) | contact -> shards in world, two processes, forecast ms "
              "| same, forecast off ms |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for radials, concentrics, shards, bare, tick, dt, rate, latency, swap_s, rest, _, plain, _ in rows:
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    skipped = "skipped (--processes off)"
+    for radials, concentrics, shards, bare, tick, dt, rate, latency, swap_s, rest, _, plain, _, pile in rows:
+        two = ((f"{rate:.1f} Hz", f"{1000 * latency:.0f}", f"{1000 * plain:.0f}") if args.processes == "on"
+               else (skipped,) * 3)
         lines.append(f"| {radials} x {concentrics} | {shards} | {1000 * bare:.2f} | {1000 * tick:.2f} | "
-                     f"{tick / bare:.3f} | {dt / tick:.2f} | {100 * rest / dt:.1f} % | {1000 * swap_s:.0f} | "
-                     f"{rate:.1f} Hz | {1000 * latency:.0f} | {1000 * plain:.0f} |")
+                     f"{tick / bare:.3f} | {dt / tick:.2f} | {100 * rest / dt:.1f} % | "
+                     f"{pile[0]} / {pile[1]} / {pile[2]} | "
+                     f"{1000 * swap_s:.0f} | " + " | ".join(two) + " |")
     for label, column in (("forecast (pre-fracture)", 10), ("forecast off", 12)) if rows and args.processes == "on" \
             else ():
         lines += ["", f"Two processes, {label}, contact -> shards moving, per stage (ms): "
