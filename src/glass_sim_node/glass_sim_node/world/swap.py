@@ -98,9 +98,15 @@ class Swap:
                                        transfer.shard_velocities[i].copy()))
                 p.changeDynamics(body, -1, mass=0.0, physicsClientId=c)
                 p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+            anchor = parked.take_anchor(i) if parked is not None else None
             if pane.spec.framed and speeds[i] < self.hold_release_speed and layout.edges[i]:
-                self._hold(body, positions[i], world_rots[i], mass)
+                if anchor is None:
+                    self._hold(body, positions[i], world_rots[i], mass)
+                else:
+                    self._hold_on(anchor, body, mass)
                 held += 1
+            elif anchor is not None:              # parked for a hold this shard does not get: removed later
+                self._removing.append(anchor)
             bodies.append(body)
         bonds = self._bond(found, shards, bodies, axes)
         p.resetBaseVelocity(imp.body, transfer.impactor_velocity.tolist(), [0, 0, 0], physicsClientId=c)
@@ -108,10 +114,11 @@ class Swap:
                                             np.zeros(n), [float(m) for m in shards.mass], moments,
                                             matrix_quaternion(axes) * [-1, -1, -1, 1], positions,
                                             np.array(orientations)))
-        measured_given = np.asarray(shards.mass, float) @ self.body_velocities(bodies)[0]
+        given = self.body_velocities(bodies)         # read back once: the momentum check and the energy after
+        measured_given = np.asarray(shards.mass, float) @ given[0]
         measured_kept = contact.impactor.mass * self.state(imp.body)[1]
         return SwapReport(shards.contact_id, n, held, transfer, measured_given, measured_kept, available,
-                          pane_energy, self.energy(), bonds)
+                          pane_energy, self.energy(known={id(self.shard_sets[-1]): given}), bonds)
 
 
     def _shard_shape(self, pane, shards: ShardSet, i: int, axes: np.ndarray) -> tuple[int, np.ndarray]:
