@@ -156,16 +156,11 @@ class Rest:
         self._airborne = fast / moving if moving else 0.0
 
     def _reach(self, s) -> np.ndarray:
-        """m: each shard's farthest hull vertex from its centre of mass, per shard set (cached per hull list)."""
-        cache = self.__dict__.setdefault("_reach_cache", {})
-        hit = cache.get(id(s))
-        if hit is not None and hit[0] is s.hulls and len(hit[1]) == len(s.bodies):
-            return hit[1]
-        reach = np.array([float(np.linalg.norm(h, axis=1).max()) if len(h) else 0.0 for h in s.hulls])
-        if len(reach) != len(s.bodies):          # no hulls to read: a generous 5 cm
-            reach = np.full(len(s.bodies), 0.05)
-        cache[id(s)] = (s.hulls, reach)
-        return reach
+        """m: each shard's farthest hull vertex from its centre of mass (the floor guard's, world/floor.py), or a
+        generous 5 cm for a set without a hull per body."""
+        if len(s.hulls) != len(s.bodies):
+            return np.full(len(s.bodies), 0.05)
+        return self._packed_hulls(s)[3]
 
     def wake(self, body: int) -> None:
         """A resting shard moves again (mass and inertia restored, at rest)."""
