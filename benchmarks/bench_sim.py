@@ -1,14 +1,17 @@
 """Simulation benchmark, for the reference patterns (20 x 10, 50 x 25, 100 x 50) and the issue's own shard counts
 (about 300 and 1,200 shards: ISSUE_WINDOWS) on the demo window.
 
-1. In one process and one run: per-step wall time of bare pybullet stepping the shards (``stepSimulation``)
-   against the node's own step (``SimNode.tick``: swept contacts, sleep checks, /clock, shard_poses at 60 Hz),
-   alternating step by step over the same falling shards; the ratio is the node's overhead (target <= 1.10), and
-   dt / step time the real-time factor (targets >= 1.0 at 300 shards, >= 0.3 at 1,200: the windows of
-   ISSUE_WINDOWS, each over the first 2 s after the break, the fall and the landing; also by CPU time,
-   process_time, which a machine shared with other work inflates less than the wall clock, and from the mean node
-   step). Then the pile 2 s after the break, in a world of its own stepped by the node alone: one node step's cost
-   as a share of dt (target <= 10 %), and how many shards rest, are awake, and move faster than 0.1 m/s. The
+1. In one process: the window's first seconds after the break in worlds of their own, four of them in ABBA order
+   (node, bare, bare, node): stepped by the node's own step (``SimNode.tick``: the floor guard, rest and frame
+   checks, swept contacts, /clock, shard_poses at 60 Hz) or by bare pybullet (``stepSimulation``) over the same
+   swap. Each world is stepped by one of them alone (a world whose steps alternate is neither's: the bare steps
+   skip the floor guard and the rest checks see half the steps). The ratio of the median steps is the node's
+   overhead, and the real-time factor is the node world's sim time over its wall time (dt / mean step; targets
+   >= 1.0 at 300 shards, >= 0.3 at 1,200: the windows of ISSUE_WINDOWS, each over the first 2 s after the break,
+   the fall and the landing), also from the median step and by CPU time (process_time, which a machine shared
+   with other work inflates less than the wall clock). Then the pile 2 s after the break, in a world of its own
+   stepped by the node alone: one node step's cost as a share of dt (target <= 10 %), and how many shards rest,
+   are awake, and move faster than 0.1 m/s. The
    in-process latency is fracture (with the convex pieces) plus swap. The reference patterns break the demo window
    into 666, 1,875 and some 6,000 shards (the comminution zone's chips included), so the issue's counts get
    windows of their own: the pattern of ``radials`` r and ``concentrics`` r // 2 or r // 2 + 1 whose shard count
@@ -122,61 +125,67 @@ def find_window(target: int, contact=None, library=None) -> tuple[int, int, int]
     return best
 
 
-def overhead(radials: int, concentrics: int, sim_seconds: float):
+def overhead(radials: int, concentrics: int, sim_seconds: float, runs: int = 4):
+    """The window's first ``sim_seconds`` after the break, stepped in worlds of their own: by the node (SimNode.tick:
+    the floor guard, rest and frame checks, contacts, /clock, poses) and by bare ``stepSimulation`` over the same
+    swap, ``runs`` worlds in ABBA order (node, bare, bare, node). Each world is stepped by one of them only: a
+    world whose steps alternate between the two is neither's (the bare steps skip the floor guard, and the rest
+    checks see half the steps), and its pile stays awake longer. Medians over the runs of each run's median step."""
     library = load_materials()
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=int(os.environ.get("ROS_DOMAIN_ID", "57")))
-    node = SimNode(context=context, parameter_overrides=[
-        Parameter("scene", value=str(ROOT / "config" / "scenes" / "demo.yaml")),
-        Parameter("marker_rate", value=0.0)])
-    world = node.world
-    try:
-        while True:
-            contacts = world.step()
-            if contacts:
-                break
-        contact = contacts[0]
-        marks = [time.perf_counter()]
-        msg = fracture_contact(contact_to_msg(contact, int(contact.index) + 1, 7),
-                               {"radials": radials, "concentrics": concentrics}, library)
-        marks.append(time.perf_counter())
-        shards = shard_set_from_msg(msg)
-        marks.append(time.perf_counter())
-        report = world.swap(contact, shards)
-        marks.append(time.perf_counter())
-        node.tick()
-        marks.append(time.perf_counter())
-        swap_s = marks[-1] - marks[0]
-        parts = dict(zip(("fracture", "convert", "build", "first_step"), np.diff(marks)))
-        bare, tick, bare_cpu, tick_cpu = [], [], [], []
-
-        def bare_step():
-            t, u = time.perf_counter(), time.process_time()
-            pybullet.stepSimulation(physicsClientId=world.client)
-            bare.append(time.perf_counter() - t)
-            bare_cpu.append(time.process_time() - u)
-            world.steps += 1                         # keep the world's clock in step with Bullet's
-            world.time = world.steps * world.dt
-
-        def node_step():
-            t, u = time.perf_counter(), time.process_time()
+    msg = None
+    steps = {"node": [], "bare": []}               # per run: (median wall step, median CPU step, mean wall step)
+    swaps = []
+    for k in range(runs):
+        mode = "node" if k % 4 in (0, 3) else "bare"
+        context = rclpy.Context()
+        rclpy.init(context=context, domain_id=int(os.environ.get("ROS_DOMAIN_ID", "57")))
+        node = SimNode(context=context, parameter_overrides=[
+            Parameter("scene", value=str(ROOT / "config" / "scenes" / "demo.yaml")),
+            Parameter("marker_rate", value=0.0)])
+        world = node.world
+        try:
+            while not (contacts := world.step()):
+                pass
+            contact = contacts[0]
+            marks = [time.perf_counter()]
+            if msg is None:                        # the same shards for every run (a pattern is deterministic)
+                msg = fracture_contact(contact_to_msg(contact, int(contact.index) + 1, 7),
+                                       {"radials": radials, "concentrics": concentrics}, library)
+            marks.append(time.perf_counter())
+            shards = shard_set_from_msg(msg)
+            marks.append(time.perf_counter())
+            report = world.swap(contact, shards)
+            marks.append(time.perf_counter())
             node.tick()
-            tick.append(time.perf_counter() - t)
-            tick_cpu.append(time.process_time() - u)
-
-        # ABBA order, one step at a time: the pile grows dearer to step as it falls, and neither side
-        # may always go first
-        for k in range(int(sim_seconds / world.dt) // 2):
-            for step in ((bare_step, node_step) if k % 2 == 0 else (node_step, bare_step)):
-                step()
-        flight = (report.shards, statistics.median(bare), statistics.median(tick), swap_s, world.dt)
-        # medians of single steps by CPU time, and the mean wall step: the window's own sim time over wall time
-        cpu = (statistics.median(bare_cpu), statistics.median(tick_cpu), statistics.fmean(tick))
-    finally:
-        node.world.close()
-        node.destroy_node()
-        context.try_shutdown()
-    return (*flight, *pile_at_rest(radials, concentrics, library), parts, cpu)
+            marks.append(time.perf_counter())
+            if mode == "node":
+                swaps.append(dict(zip(("fracture", "convert", "build", "first_step"), np.diff(marks))))
+            wall, cpu = [], []
+            end = contact.time + sim_seconds
+            while world.time < end:
+                t, u = time.perf_counter(), time.process_time()
+                if mode == "node":
+                    node.tick()
+                else:
+                    pybullet.stepSimulation(physicsClientId=world.client)
+                    world.steps += 1               # keep the world's clock in step with Bullet's
+                    world.time = world.steps * world.dt
+                wall.append(time.perf_counter() - t)
+                cpu.append(time.process_time() - u)
+            steps[mode].append((statistics.median(wall), statistics.median(cpu), statistics.fmean(wall)))
+            count, dt = report.shards, world.dt
+        finally:
+            node.world.close()
+            node.destroy_node()
+            context.try_shutdown()
+    parts = {name: statistics.median(s[name] for s in swaps) for name in swaps[0]}
+    # the fracture's time is part of the latency the first run measured (later runs reuse its shards)
+    parts["fracture"] = swaps[0]["fracture"]
+    swap_s = sum(parts.values())
+    med = {mode: [statistics.median(r[i] for r in steps[mode]) for i in range(3)] for mode in steps}
+    cpu = (med["bare"][1], med["node"][1], med["node"][2])
+    return (count, med["bare"][0], med["node"][0], swap_s, dt, *pile_at_rest(radials, concentrics, library),
+            parts, cpu)
 
 
 def pile_at_rest(radials: int, concentrics: int, library) -> tuple[float, tuple[int, int, int]]:
@@ -494,7 +503,8 @@ def main() -> int:
             if (radials, concentrics) in targets:
                 count, rtf = targets[radials, concentrics]
                 verdicts.append(f"{radials} x {concentrics} ({shards} shards, the issue's {count}): real-time factor "
-                                f"{dt / tick:.2f} over the first {seconds:g} s (target >= {rtf:g}), pile at "
+                                f"{dt / cpu[2]:.2f} over the first {seconds:g} s (sim time / wall time; target >= "
+                                f"{rtf:g}), pile at "
                                 f"{REST_AFTER:g} s {100 * rest / dt:.0f} % of a step "
                                 f"(target <= {100 * PILE_TARGET:g} %)")
                 if abs(shards - count) > WINDOW_DRIFT * count:
@@ -527,10 +537,12 @@ def main() -> int:
     lines = [] if not rows else [
              f"Machine: {machine()}. Physics 240 Hz; the first 2 s (the issue's windows and 20 x 10) / 1 s / 0.4 s "
              "after the break; "
-             "medians over single steps taken in ABBA order (bare, node, node, bare, ...); the pile "
+             "four worlds of their own in ABBA order (node, bare, bare, node), each stepped by the node or by bare "
+             "pybullet alone: medians of each world's median step, the real-time factor as the node's sim time over "
+             "its wall time; the pile "
              f"{REST_AFTER:g} s after the break: median of {REST_STEPS} node steps.", "",
-             "| pattern | shards | bare pybullet ms/step | node ms/step | overhead ratio | real-time factor "
-             "| same by CPU time (bare / node ms/step) | real-time factor, mean wall step "
+             "| pattern | shards | bare pybullet ms/step | node ms/step | overhead ratio | real-time factor, median "
+             "step | same by CPU time (bare / node ms/step) | real-time factor (sim time / wall time) "
              f"| pile at rest, share of a step | pile: resting / awake / faster than {PILE_MOVING:g} m/s "
              "| contact -> shards in world, in process ms "
              "| shard_poses delivered (asked 60 Hz) | contact -> shards in world, two processes, forecast ms "

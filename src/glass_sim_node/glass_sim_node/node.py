@@ -209,9 +209,10 @@ class SimNode(Prefracture, Node):
         res.success, res.message = True, "resumed"
         return res
 
-    def event(self, kind: str, **fields) -> None:
-        """Publish one JSON event on ``sim_events`` (sim time in s)."""
-        self.events_pub.publish(String(data=json.dumps({"event": kind, "time": round(self.world.time, 6), **fields})))
+    def event(self, kind: str, at: float | None = None, **fields) -> None:
+        """Publish one JSON event on ``sim_events`` stamped with the sim time ``at`` (s; default now)."""
+        at = self.world.time if at is None else at
+        self.events_pub.publish(String(data=json.dumps({"event": kind, "time": round(at, 6), **fields})))
 
     # -- the world thread ---------------------------------------------------------------------------
     def _run(self) -> None:

@@ -25,13 +25,11 @@ so the real contact is fractured with the new values; the next attempt asks agai
 
 from __future__ import annotations
 
-import json
 import math
 import time
 
 from glass_fracture_msgs_py.srv import Fracture
 from rcl_interfaces.msg import ParameterEvent
-from std_msgs.msg import String
 
 from .convert import contact_to_msg, shard_set_from_msg
 
@@ -187,7 +185,7 @@ class Prefracture:
         for msg, note, fields, at in self._announcing:
             self.contacts_pub.publish(msg)
             self.get_logger().info(note)
-            self.events_pub.publish(String(data=json.dumps({"event": "contact", "time": round(at, 6), **fields})))
+            self.event("contact", at=at, **fields)
         self._announcing.clear()
 
     def _park_in_spare_time(self, ahead: float) -> None:

@@ -17,19 +17,26 @@ FEW_HELD = 8
 class Frame:
     """World mixin: holding, checking and releasing the shards a frame holds."""
 
-    def _hold(self, body: int, position: np.ndarray, rotation: np.ndarray, mass: float) -> None:
+    def _hold(self, body: int, position: np.ndarray, rotation: np.ndarray, mass: float,
+              anchor: int | None = None) -> None:
         """Pin a shard to the frame: a fixed joint to a static anchor, released when pushed hard enough.
 
         Bullet's maximal-coordinate joints have no force limit of their own, so the world reads the
-        contact forces on every held shard each step (:meth:`_release_pushed`).
+        contact forces on every held shard each step (:meth:`_release_pushed`). ``anchor``: one built ahead at
+        the shard's place (:meth:`anchor_at`; pre-fracture parks them), else built here.
         """
         p, c = pybullet, self.client
-        anchor = p.createMultiBody(0, -1, basePosition=position.tolist(),
-                                   baseOrientation=matrix_quaternion(rotation).tolist(),
-                                   useMaximalCoordinates=True, physicsClientId=c)
+        if anchor is None:
+            anchor = self.anchor_at(position, matrix_quaternion(rotation).tolist())
         joint = p.createConstraint(anchor, -1, body, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], [0, 0, 0],
                                    physicsClientId=c)
         self.held[body] = (joint, anchor, self.hold_force * 9.81 * mass)
+
+    def anchor_at(self, position: np.ndarray, orientation) -> int:
+        """A frame anchor: a static body without a shape at ``position`` (m), ``orientation`` (xyzw)."""
+        return pybullet.createMultiBody(0, -1, basePosition=np.asarray(position, float).tolist(),
+                                        baseOrientation=list(orientation), useMaximalCoordinates=True,
+                                        physicsClientId=self.client)
 
 
     def _release_pushed(self) -> None:

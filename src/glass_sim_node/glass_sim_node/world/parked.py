@@ -17,7 +17,7 @@
   but one with the ground's infinite plane. (Pairs among parked neighbours would cost every step while they
   wait: pybullet's deterministic pair order sorts every pair in the world each step, 16 ms for 1,200 parked
   shards side by side.) An edge shard of a framed pane gets its frame anchor parked too, at its place in the
-  scene (a static body without a shape, built as :meth:`Frame._hold` builds it, 0.15 ms each); the swap joins
+  scene (a static body without a shape, :meth:`Frame.anchor_at`, 0.15 ms each); the swap joins
   the shards it holds to theirs and removes the other anchors afterwards, in spare time. A diced pane that the
   swap groups into clusters gets no parked bodies (the clusters are built at the swap); its shards are still
   there ahead.
@@ -305,9 +305,7 @@ class Parked:
                 f.row += 2 * reach + PARK_GAP
                 p.resetBasePositionAndOrientation(body, spot.tolist(), orientations[i], physicsClientId=c)
                 if framed and f.layout.edges[i]:      # the frame's anchor, should the swap hold it (Frame._hold)
-                    f.anchors[i] = p.createMultiBody(0, -1, basePosition=positions[i].tolist(),
-                                                     baseOrientation=orientations[i], useMaximalCoordinates=True,
-                                                     physicsClientId=c)
+                    f.anchors[i] = self.anchor_at(positions[i], orientations[i])
                 f.bodies[i], f.hulls[i] = body, hull
                 f.built += 1
                 done += 1
@@ -341,12 +339,6 @@ class Parked:
         pybullet.changeDynamics(body, -1, mass=mass, localInertiaDiagonal=moments.tolist(),
                                 activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING, physicsClientId=c)
         pybullet.resetBasePositionAndOrientation(body, position.tolist(), orientation, physicsClientId=c)
-
-    def _hold_on(self, anchor: int, body: int, mass: float) -> None:
-        """Frame._hold with the anchor parked ahead (where Frame._hold builds it): the fixed joint and the hold."""
-        joint = pybullet.createConstraint(anchor, -1, body, -1, pybullet.JOINT_FIXED, [0, 0, 0], [0, 0, 0], [0, 0, 0],
-                                          physicsClientId=self.client)
-        self.held[body] = (joint, anchor, self.hold_force * 9.81 * mass)
 
     def _close_shadow(self) -> None:
         if self._shadow_client is not None and pybullet.isConnected(self._shadow_client):

@@ -100,10 +100,7 @@ class Swap:
                 p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
             anchor = parked.take_anchor(i) if parked is not None else None
             if pane.spec.framed and speeds[i] < self.hold_release_speed and layout.edges[i]:
-                if anchor is None:
-                    self._hold(body, positions[i], world_rots[i], mass)
-                else:
-                    self._hold_on(anchor, body, mass)
+                self._hold(body, positions[i], world_rots[i], mass, anchor)
                 held += 1
             elif anchor is not None:              # parked for a hold this shard does not get: removed later
                 self._removing.append(anchor)
