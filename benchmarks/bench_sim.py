@@ -41,6 +41,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import pathlib
@@ -66,6 +67,7 @@ from glass_sim_node.convert import contact_to_msg, shard_set_from_msg
 from glass_sim_node.node import SimNode
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
+DEMO_SCENE = ROOT / "config" / "scenes" / "demo.yaml"
 #: s of sim time after the break when the pile's step cost is measured, and how many steps
 REST_AFTER, REST_STEPS = 2.0, 48
 #: the issue's shard counts and the patterns (radials, concentrics) that break the demo window into about as many
@@ -88,7 +90,7 @@ def demo_contact():
     from glass_sim_node.world import World
 
     materials = world_materials(load_materials())
-    world = World(load_scene(ROOT / "config" / "scenes" / "demo.yaml", materials), materials)
+    world = World(load_scene(DEMO_SCENE, materials), materials)
     try:
         while not (contacts := world.step()):
             pass
@@ -97,11 +99,32 @@ def demo_contact():
         world.close()
 
 
+@contextlib.contextmanager
+def sim_at_contact(scene_path: pathlib.Path = DEMO_SCENE):
+    """(node, world, first contact): a SimNode of its own on ``scene_path`` (no markers), stepped up to its first
+    contact; closed on leaving."""
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=int(os.environ.get("ROS_DOMAIN_ID", "57")))
+    node = SimNode(context=context, parameter_overrides=[Parameter("scene", value=str(scene_path)),
+                                                         Parameter("marker_rate", value=0.0)])
+    try:
+        while not (contacts := node.world.step()):
+            pass
+        yield node, node.world, contacts[0]
+    finally:
+        node.world.close()
+        node.destroy_node()
+        context.try_shutdown()
+
+
+def fractured(contact, overrides: dict, library, seed: int = 7):
+    """The fracture node's ShardArray for a world contact, in process."""
+    return fracture_contact(contact_to_msg(contact, int(contact.index) + 1, seed), overrides, library)
+
+
 def shard_count(contact, radials: int, concentrics: int, library) -> int:
     """Shards the fracture node makes of the demo's contact with this pattern."""
-    msg = fracture_contact(contact_to_msg(contact, int(contact.index) + 1, 7),
-                           {"radials": radials, "concentrics": concentrics}, library)
-    return len(msg.mass)
+    return len(fractured(contact, {"radials": radials, "concentrics": concentrics}, library).mass)
 
 
 def find_window(target: int, contact=None, library=None) -> tuple[int, int, int]:
@@ -137,20 +160,10 @@ def overhead(radials: int, concentrics: int, sim_seconds: float, runs: int = 4):
     swaps = []
     for k in range(runs):
         mode = "node" if k % 4 in (0, 3) else "bare"
-        context = rclpy.Context()
-        rclpy.init(context=context, domain_id=int(os.environ.get("ROS_DOMAIN_ID", "57")))
-        node = SimNode(context=context, parameter_overrides=[
-            Parameter("scene", value=str(ROOT / "config" / "scenes" / "demo.yaml")),
-            Parameter("marker_rate", value=0.0)])
-        world = node.world
-        try:
-            while not (contacts := world.step()):
-                pass
-            contact = contacts[0]
+        with sim_at_contact() as (node, world, contact):
             marks = [time.perf_counter()]
             if msg is None:                        # the same shards for every run (a pattern is deterministic)
-                msg = fracture_contact(contact_to_msg(contact, int(contact.index) + 1, 7),
-                                       {"radials": radials, "concentrics": concentrics}, library)
+                msg = fractured(contact, {"radials": radials, "concentrics": concentrics}, library)
             marks.append(time.perf_counter())
             shards = shard_set_from_msg(msg)
             marks.append(time.perf_counter())
@@ -174,36 +187,20 @@ def overhead(radials: int, concentrics: int, sim_seconds: float, runs: int = 4):
                 cpu.append(time.process_time() - u)
             steps[mode].append((statistics.median(wall), statistics.median(cpu), statistics.fmean(wall)))
             count, dt = report.shards, world.dt
-        finally:
-            node.world.close()
-            node.destroy_node()
-            context.try_shutdown()
     parts = {name: statistics.median(s[name] for s in swaps) for name in swaps[0]}
     # the fracture's time is part of the latency the first run measured (later runs reuse its shards)
     parts["fracture"] = swaps[0]["fracture"]
     swap_s = sum(parts.values())
     med = {mode: [statistics.median(r[i] for r in steps[mode]) for i in range(3)] for mode in steps}
     cpu = (med["bare"][1], med["node"][1], med["node"][2])
-    return (count, med["bare"][0], med["node"][0], swap_s, dt, *pile_at_rest(radials, concentrics, library),
-            parts, cpu)
+    return count, med["bare"][0], med["node"][0], swap_s, dt, *pile_at_rest(msg), parts, cpu
 
 
-def pile_at_rest(radials: int, concentrics: int, library) -> tuple[float, tuple[int, int, int]]:
-    """The pile REST_AFTER s after the break, in a world of its own stepped by the node alone (the bare steps of
-    :func:`overhead` skip the world's floor guard and rest checks, so its pile is not the node's): the median
-    node step (s) over REST_STEPS steps, and :func:`pile_state` at its start."""
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=int(os.environ.get("ROS_DOMAIN_ID", "57")))
-    node = SimNode(context=context, parameter_overrides=[
-        Parameter("scene", value=str(ROOT / "config" / "scenes" / "demo.yaml")),
-        Parameter("marker_rate", value=0.0)])
-    world = node.world
-    try:
-        while not (contacts := world.step()):
-            pass
-        contact = contacts[0]
-        msg = fracture_contact(contact_to_msg(contact, int(contact.index) + 1, 7),
-                               {"radials": radials, "concentrics": concentrics}, library)
+def pile_at_rest(msg) -> tuple[float, tuple[int, int, int]]:
+    """The pile REST_AFTER s after the break of the demo window into ``msg``'s shards (a ShardArray for its first
+    contact), in a world of its own stepped by the node: the median node step (s) over REST_STEPS steps, and
+    :func:`pile_state` at its start."""
+    with sim_at_contact() as (node, world, contact):
         world.swap(contact, shard_set_from_msg(msg))
         while world.time < contact.time + REST_AFTER:
             node.tick()
@@ -214,10 +211,6 @@ def pile_at_rest(radials: int, concentrics: int, library) -> tuple[float, tuple[
             node.tick()
             rest.append(time.perf_counter() - t)
         return statistics.median(rest), state
-    finally:
-        node.world.close()
-        node.destroy_node()
-        context.try_shutdown()
 
 
 def pile_state(world) -> tuple[int, int, int]:
@@ -232,7 +225,7 @@ def delivered(radials: int, concentrics: int, domain: int, tmp: pathlib.Path, se
               forecast: bool = True, lead: float = 1.9, real_time: bool = True):
     params = tmp / f"fracture_{radials}.yaml"
     params.write_text(f"fracture_node:\n  ros__parameters:\n    radials: {radials}\n    concentrics: {concentrics}\n")
-    scene = yaml.safe_load((ROOT / "config" / "scenes" / "demo.yaml").read_text())
+    scene = yaml.safe_load(DEMO_SCENE.read_text())
     scene["world"]["duration"] = 1000.0
     ball = scene["impactors"][0]             # thrown level, `lead` s from the demo's contact point, at 30 m/s
     g = -float(scene["world"]["gravity"][2])
@@ -343,42 +336,29 @@ def tempered(sim_seconds: float, window: float = 0.25):
     ``sim_seconds`` after the break. Returns (fragments, fracture s, swap s, dt, step times s, window medians,
     median step CPU time s)."""
     library = load_materials()
-    scene = yaml.safe_load((ROOT / "config" / "scenes" / "demo.yaml").read_text())
+    scene = yaml.safe_load(DEMO_SCENE.read_text())
     scene["panes"][0]["material"] = "fully_tempered"
     with tempfile.TemporaryDirectory() as tmp:
         path = pathlib.Path(tmp) / "tempered.yaml"
         path.write_text(yaml.safe_dump(scene))
-        context = rclpy.Context()
-        rclpy.init(context=context, domain_id=int(os.environ.get("ROS_DOMAIN_ID", "57")))
-        node = SimNode(context=context, parameter_overrides=[Parameter("scene", value=str(path)),
-                                                             Parameter("marker_rate", value=0.0)])
-    world = node.world
-    try:
-        while not (contacts := world.step()):
-            pass
-        contact = contacts[0]
-        t = time.perf_counter()
-        msg = fracture_contact(contact_to_msg(contact, int(contact.index) + 1, 7),
-                               {"breaking_speed": 0.0, "n50": 40.0}, library)     # a baseball breaks it
-        fracture_s = time.perf_counter() - t
-        shards = shard_set_from_msg(msg)
-        t = time.perf_counter()
-        report = world.swap(contact, shards)
-        swap_s = time.perf_counter() - t
-        ticks, at, cpu = [], [], []
-        while world.time < contact.time + sim_seconds:
-            t, u = time.perf_counter(), time.process_time()
-            node.tick()
-            ticks.append(time.perf_counter() - t)
-            cpu.append(time.process_time() - u)
-            at.append(world.time - contact.time)
-        at = [int(a / window) for a in at]
-        windows = [statistics.median([x for x, w in zip(ticks, at) if w == k]) for k in sorted(set(at))]
-        return report.shards, fracture_s, swap_s, world.dt, ticks, windows, statistics.median(cpu)
-    finally:
-        node.world.close()
-        node.destroy_node()
-        context.try_shutdown()
+        with sim_at_contact(path) as (node, world, contact):
+            t = time.perf_counter()
+            msg = fractured(contact, {"breaking_speed": 0.0, "n50": 40.0}, library)     # a baseball breaks it
+            fracture_s = time.perf_counter() - t
+            shards = shard_set_from_msg(msg)
+            t = time.perf_counter()
+            report = world.swap(contact, shards)
+            swap_s = time.perf_counter() - t
+            ticks, at, cpu = [], [], []
+            while world.time < contact.time + sim_seconds:
+                t, u = time.perf_counter(), time.process_time()
+                node.tick()
+                ticks.append(time.perf_counter() - t)
+                cpu.append(time.process_time() - u)
+                at.append(world.time - contact.time)
+    at = [int(a / window) for a in at]
+    windows = [statistics.median([x for x, w in zip(ticks, at) if w == k]) for k in sorted(set(at))]
+    return report.shards, fracture_s, swap_s, world.dt, ticks, windows, statistics.median(cpu)
 
 
 def laminated(size: float = 0.2, seconds: float = 0.5, breaking_threshold: float = 0.0):
@@ -402,7 +382,7 @@ def laminated(size: float = 0.2, seconds: float = 0.5, breaking_threshold: float
         while not (contacts := world.step()):
             pass
         contact = contacts[0]
-        msg = fracture_contact(contact_to_msg(contact, int(contact.index) + 1, 11), {}, library)
+        msg = fractured(contact, {}, library, seed=11)
         t = time.perf_counter()
         report = world.swap(contact, shard_set_from_msg(msg))
         swap_s = time.perf_counter() - t
@@ -474,12 +454,14 @@ def main() -> int:
         patterns, args.tempered, args.latency_passes = [], 0.0, 0
     if args.pile_only:
         library = load_materials()
-        demo = yaml.safe_load((ROOT / "config" / "scenes" / "demo.yaml").read_text())
+        demo = yaml.safe_load(DEMO_SCENE.read_text())
         dt = 1.0 / float(demo["world"]["physics_rate"])
         lines = ["| pattern | pile at rest, share of a step | pile: resting / awake / faster than "
                  f"{PILE_MOVING:g} m/s |", "|---|---|---|"]
+        contact = demo_contact()
         for radials, concentrics in patterns:
-            rest, (resting, awake, moving) = pile_at_rest(radials, concentrics, library)
+            msg = fractured(contact, {"radials": radials, "concentrics": concentrics}, library)
+            rest, (resting, awake, moving) = pile_at_rest(msg)
             print(f"[bench] {radials} x {concentrics}: {resting + awake} shards, pile at {REST_AFTER:g} s "
                   f"{1000 * rest:.2f} ms/step = {100 * rest / dt:.1f} % of a step ({resting} resting, {awake} awake, "
                   f"{moving} faster than {PILE_MOVING:g} m/s)", flush=True)

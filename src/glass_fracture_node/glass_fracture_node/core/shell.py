@@ -110,6 +110,8 @@ def pair_solid(v: np.ndarray, t: np.ndarray, kinds: np.ndarray, outer: np.ndarra
     """:func:`pair_faces` from the outer face's vertices, and where that leaves some of it inexact from the inner
     face's (a solid whose outer face is the one remeshed finer), turned so that the normals point outwards; the
     one whose exact triangles cover more of the mid-surface, or None if neither pairs."""
+    from .surface import Surface                # surface.py builds on this module
+
     best, best_share = None, -1.0
     for mine, theirs, turn in ((outer, inner, False), (inner, outer, True)):
         tris = t[mine]
@@ -117,35 +119,20 @@ def pair_solid(v: np.ndarray, t: np.ndarray, kinds: np.ndarray, outer: np.ndarra
         remap = np.full(len(v), -1, np.int64)
         remap[used] = np.arange(len(used))
         face_t = remap[tris]
-        got = pair_faces(v, t, kinds, mine, theirs, used, face_t, _vertex_normals(v[used], face_t), thickness)
+        got = pair_faces(v, t, kinds, mine, theirs, used, face_t, Surface(v[used], face_t).normals(), thickness)
         if got is None:
             continue
         mid, normals, h, mid_t, offset = got
         if turn:
             normals, mid_t = -normals, mid_t[:, ::-1]
             offset = Offset(mid, normals, h, offset.triangles)
-        area = _areas(mid, mid_t)
-        share = float(_areas(mid, offset.triangles).sum() / area.sum()) if len(offset.triangles) else 0.0
+        area = Surface(mid, mid_t).area()
+        share = Surface(mid, offset.triangles).area() / area if len(offset.triangles) else 0.0
         if share > best_share:
             best, best_share = (mid, normals, h, mid_t, offset), share
         if share == 1.0:
             break
     return best
-
-
-def _vertex_normals(v: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Unit vertex normals of a mesh, area-weighted (as :meth:`.surface.Surface.normals`)."""
-    a, b, c = (v[t[:, k]] for k in range(3))
-    face = np.cross(b - a, c - a)
-    n = np.zeros_like(v)
-    for k in range(3):
-        np.add.at(n, t[:, k], face)
-    length = np.linalg.norm(n, axis=1)
-    return n / np.where(length > 0, length, 1.0)[:, None]
-
-
-def _areas(v: np.ndarray, t: np.ndarray) -> np.ndarray:
-    return 0.5 * np.linalg.norm(np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]]), axis=1)
 
 
 def pair_faces(v: np.ndarray, t: np.ndarray, kinds: np.ndarray, outer: np.ndarray, inner: np.ndarray,
